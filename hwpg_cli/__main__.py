@@ -1,0 +1,3 @@
+from hwpg_cli.cli.main import main
+
+main()

@@ -1,0 +1,1 @@
+"""The ``hwpg`` command line (click)."""

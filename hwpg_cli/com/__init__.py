@@ -1,0 +1,1 @@
+"""CoM generation: from a ZMP reference to a CoM trajectory (preview control, QPs, …)."""

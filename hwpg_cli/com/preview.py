@@ -1,0 +1,156 @@
+r"""Kajita's preview control of the cart-table model (Kajita 2003, Katayama's integral form).
+
+Cart-table model at height :math:`z_c`: state :math:`x = [c, \dot c, \ddot c]`
+per horizontal axis, input the jerk :math:`u`,
+
+.. math:: x_{k+1} = A x_k + B u_k, \quad p_k = C x_k = c_k - \frac{z_c}{g}\ddot c_k .
+
+The law, with :math:`F_0 = K_s`,
+
+.. math:: u_k = -K_x x_k + K_s \sum_{i<k} (z_i - C x_{i+1}) + \sum_{j<N_L} F_j z_{k+j},
+
+has its gains from the discrete algebraic Riccati equation of the system
+augmented with the ZMP-error integral (weights Q on the integral, R on jerk).
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+
+GRAVITY = 9.81  # [m/s²], as jrl-walkgen's controller
+
+
+@dataclass(frozen=True)
+class CartTable:
+    """Discrete cart-table model.
+
+    Attributes:
+        period: sampling period T [s].
+        com_height: z_c [m].
+        gravity: g [m/s²].
+    """
+
+    period: float
+    com_height: float
+    gravity: float = GRAVITY
+
+    @property
+    def A(self) -> np.ndarray:
+        T = self.period
+        return np.array([[1.0, T, T * T / 2], [0.0, 1.0, T], [0.0, 0.0, 1.0]])
+
+    @property
+    def B(self) -> np.ndarray:
+        T = self.period
+        return np.array([T**3 / 6, T * T / 2, T])
+
+    @property
+    def C(self) -> np.ndarray:
+        return np.array([1.0, 0.0, -self.com_height / self.gravity])
+
+
+@dataclass(frozen=True)
+class PreviewGains:
+    """Gains of the preview law.
+
+    Attributes:
+        Kx: state feedback (3,).
+        Ks: integral gain.
+        F: preview gains (NL,), ``F[0] == Ks``.
+    """
+
+    Kx: np.ndarray
+    Ks: float
+    F: np.ndarray
+
+
+@functools.lru_cache(maxsize=16)
+def preview_gains(model: CartTable, preview_samples: int, q: float = 1.0, r: float = 1e-6) -> PreviewGains:
+    """Solve the DARE of the integral-augmented system and derive the preview gains.
+
+    Args:
+        model: the cart-table model.
+        preview_samples: N_L, preview window length in samples.
+        q: weight of the ZMP-error integral.
+        r: weight of the jerk.
+    """
+    A, B, C = model.A, model.B, model.C
+    # Augmented state [e, Δx]: e_{k+1} = e_k + C A Δx_k + C B Δu_k (Katayama).
+    At = np.zeros((4, 4))
+    At[0, 0] = 1.0
+    At[0, 1:] = C @ A
+    At[1:, 1:] = A
+    Bt = np.concatenate(([C @ B], B))[:, None]
+    Qt = np.zeros((4, 4))
+    Qt[0, 0] = q
+    P = scipy.linalg.solve_discrete_are(At, Bt, Qt, np.array([[r]]))
+    denom = r + float((Bt.T @ P @ Bt)[0, 0])
+    K = (Bt.T @ P @ At).ravel() / denom
+    Ks, Kx = K[0], K[1:]
+    Ac = At - Bt @ K[None, :]
+    # Preview gains: G_d(1) = -Ks, G_d(j) = (R + B'PB)^-1 B' X_{j-1}, X_j = Ac' X_{j-1}.
+    F = np.empty(preview_samples)
+    F[0] = Ks
+    X = -Ac.T @ P[:, 0]
+    for j in range(1, preview_samples):
+        F[j] = -float(Bt[:, 0] @ X) / denom
+        X = Ac.T @ X
+    return PreviewGains(Kx=Kx, Ks=float(Ks), F=F)
+
+
+def rest_integral(model: CartTable, gains: PreviewGains, zmp: np.ndarray) -> np.ndarray:
+    """The error integral at which the law is at rest with the CoM standing on ``zmp``.
+
+    The integral form is not at rest at a non-zero constant ZMP (Kx₀ ≠ ΣF): with
+    this initial integral, standing still on ``zmp`` is a fixed point.
+    """
+    return (gains.Kx[0] - gains.F.sum()) * np.asarray(zmp, dtype=float) / gains.Ks
+
+
+def preview_control(model: CartTable, zmp_ref: np.ndarray, preview_samples: int, x0: np.ndarray | None = None,
+                    integral0: np.ndarray | None = None, gains: PreviewGains | None = None) -> np.ndarray:
+    """Run the preview law over a whole ZMP reference, all axes at once.
+
+    Args:
+        model: cart-table model.
+        zmp_ref: (N + N_L, m) reference [m]; the last N_L rows are only previewed.
+        preview_samples: N_L.
+        x0: (3, m) initial state [m, m/s, m/s²]; default: at rest on ``zmp_ref[0]``.
+        integral0: (m,) initial error integral; default: the rest value on ``zmp_ref[0]``
+            (:func:`rest_integral`), which is 0 when the reference starts at the origin.
+        gains: precomputed gains.
+
+    Returns:
+        (N, 3, m) states: row k is the state x_{k+1} that tracks ``zmp_ref[k]``.
+    """
+    z = np.asarray(zmp_ref, dtype=float)
+    if z.ndim == 1:
+        z = z[:, None]
+    g = gains or preview_gains(model, preview_samples)
+    NL = preview_samples
+    n = z.shape[0] - NL
+    if n <= 0:
+        raise ValueError("the ZMP reference is shorter than the preview window")
+    m = z.shape[1]
+    if x0 is None:
+        x = np.zeros((3, m))
+        x[0] = z[0]
+    else:
+        x = np.array(x0, dtype=float).reshape(3, m)
+    s = rest_integral(model, g, z[0]) if integral0 is None else np.array(integral0, dtype=float).reshape(m)
+    # Preview term for every sample at once: w_k = Σ_j F_j z_{k+j}.
+    w = np.lib.stride_tricks.sliding_window_view(z, NL, axis=0)[:n] @ g.F  # (n, m)
+    A, B, C = model.A, model.B, model.C
+    M = A - np.outer(B, g.Kx)  # closed-loop state matrix
+    out = np.empty((n, 3, m))
+    BKs = B[:, None] * g.Ks
+    Bcol = B[:, None]
+    for k in range(n):
+        x = M @ x + BKs * s + Bcol * w[k]
+        s = s + z[k] - C @ x
+        out[k] = x
+    return out

@@ -1,0 +1,1 @@
+"""Whole-body dynamics of a realized motion: finite differences and the multibody ZMP."""

@@ -1,0 +1,1 @@
+"""Foot trajectory strategies: footsteps → sole poses over time."""

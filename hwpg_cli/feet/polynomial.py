@@ -1,0 +1,123 @@
+"""jrl-walkgen's standard foot trajectories (FootTrajectoryGenerationStandard).
+
+Within a single support of duration Tss, local time t = (k+1)·T:
+
+- x, y: frozen for E = 0.05·Tss, a quintic (zero velocity and acceleration at
+  both ends) over M = 0.9·Tss, then frozen on the target;
+- yaw: a cubic over the same window;
+- z: the quartic 16·h·s²(1−s)², s = t/Tss (apex h at mid-swing);
+- pitch (``:omega ω``): 0 → ω during E (heel up, turning about the toe),
+  ω → −ω during M, −ω → 0 during the last E (toe up, about the heel). The sole
+  turns about its front edge while ω > 0 and its back edge while ω < 0, so the
+  toe or heel stays where the flat foot put it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from hwpg_cli.feet.base import FeetTrajectories, FootTrajectory, register_foot_trajectory
+from hwpg_cli.language.registry import REGISTRY, Arg, parameter
+from hwpg_cli.robot.robot_file import SoleSpec
+from hwpg_cli.steps.footsteps import LEFT, StepPlan
+from hwpg_cli.steps.timeline import Timeline
+from hwpg_cli.zmp.kajita import cubic_blend
+
+NAME = "polynomial feet"
+MODULATION = 0.9  # share of the single support in which x, y and yaw move
+
+parameter("stepheight", Arg("h", float, "m", minimum=0.0, maximum=2.0), default=(0.07,), handler=NAME,
+          help="apex height of the swing foot")
+parameter("omega", Arg("angle", float, "deg", minimum=-60.0, maximum=60.0), default=(0.0,), handler=NAME,
+          help="toe/heel pitch of the swing foot at lift-off (about the toe) and landing (about the heel)")
+REGISTRY.handles("singlesupporttime", NAME)
+
+
+def quintic_blend(s: np.ndarray) -> np.ndarray:
+    """10s³ − 15s⁴ + 6s⁵ on s clipped to [0, 1]: zero velocity and acceleration at both ends."""
+    s = np.clip(s, 0.0, 1.0)
+    return s * s * s * (10.0 + s * (-15.0 + 6.0 * s))
+
+
+def swing_profile(tss: float, n: int, period: float, height: float, omega_deg: float):
+    """The normalised swing of one single support.
+
+    Returns:
+        (blend_xy, blend_yaw, z, pitch) over the n samples: horizontal and yaw
+        progress in [0, 1], height [m], pitch [rad].
+    """
+    t = np.arange(1, n + 1) * period
+    M = MODULATION * tss
+    E = 0.5 * (tss - M)
+    s = (t - E) / M
+    bxy = quintic_blend(s)
+    byaw = cubic_blend(s)
+    u = np.clip(t / tss, 0.0, 1.0)
+    z = 16.0 * height * u * u * (1.0 - u) ** 2
+    w = math.radians(omega_deg)
+    if w == 0.0:
+        pitch = np.zeros(n)
+    else:
+        pitch = np.where(t < E, w * cubic_blend(t / E),
+                         np.where(t < E + M, w - 2 * w * cubic_blend((t - E) / M), w * cubic_blend((t - E - M) / E) - w))
+    return bxy, byaw, z, pitch
+
+
+def pitch_offset(yaw: np.ndarray, pitch: np.ndarray, sole: SoleSpec) -> np.ndarray:
+    """Displacement [m] of the sole frame origin when the sole turns about its toe or heel edge."""
+    a = np.where(pitch > 0, sole.xmax, sole.xmin)
+    dx_local = a * (1.0 - np.cos(pitch))
+    dz = a * np.sin(pitch)
+    return np.column_stack((np.cos(yaw) * dx_local, np.sin(yaw) * dx_local, dz))
+
+
+@register_foot_trajectory
+class PolynomialFeet:
+    """Quintic x/y, cubic yaw, quartic z, ``:omega`` pitch about the toe and heel."""
+
+    name = NAME
+
+    def __init__(self, step_height: float, omega: float):
+        """
+        Args:
+            step_height: swing apex [m].
+            omega: toe/heel pitch [deg].
+        """
+        self.step_height = step_height
+        self.omega = omega
+
+    @classmethod
+    def from_context(cls, ctx) -> PolynomialFeet:
+        return cls(ctx.params.step_height, ctx.params.omega)
+
+    def generate(self, plan: StepPlan, timeline: Timeline, sole: SoleSpec) -> FeetTrajectories:
+        N, T = timeline.total, timeline.period
+        feet = {}
+        for side in (LEFT, -LEFT):
+            p0 = plan.initial(side)
+            pos = np.zeros((N, 3))
+            yaw = np.empty(N)
+            pitch = np.zeros(N)
+            contact = np.ones(N, dtype=bool)
+            pos[:, 0], pos[:, 1], yaw[:] = p0.x, p0.y, p0.yaw
+            feet[side] = (pos, yaw, pitch, contact)
+        for st, ph in zip(plan.steps, timeline.swings):
+            pos, yaw, pitch, contact = feet[st.side]
+            n = ph.n_ss
+            bxy, byaw, z, pt = swing_profile(st.tss, n, T, self.step_height, self.omega)
+            sl = slice(ph.ss, ph.end)
+            pos[sl, 0] = st.start.x + bxy * (st.target.x - st.start.x)
+            pos[sl, 1] = st.start.y + bxy * (st.target.y - st.start.y)
+            pos[sl, 2] = z
+            yaw[sl] = st.start.yaw + byaw * (st.target.yaw - st.start.yaw)
+            pitch[sl] = pt
+            contact[sl] = False
+            if self.omega != 0.0:
+                pos[sl] += pitch_offset(yaw[sl], pt, sole)
+            # After landing the foot stays on its target until its next swing.
+            pos[ph.end:, 0], pos[ph.end:, 1], pos[ph.end:, 2] = st.target.x, st.target.y, 0.0
+            yaw[ph.end:] = st.target.yaw
+        trajs = {s: FootTrajectory(*feet[s]) for s in feet}
+        return FeetTrajectories(left=trajs[LEFT], right=trajs[-LEFT])

@@ -1,0 +1,1 @@
+"""Files hwpg reads and writes: the HDF5 trajectory file, atomic writes, exports."""

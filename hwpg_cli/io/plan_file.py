@@ -1,0 +1,136 @@
+"""A :class:`PlanResult` → the trajectory file of ``docs/hdf5.md``."""
+
+from __future__ import annotations
+
+import datetime
+import json
+from pathlib import Path
+
+import numpy as np
+
+from hwpg_cli import __version__
+from hwpg_cli.io.trajectory_file import Dataset, write_trajectory
+from hwpg_cli.pipeline import PlanResult
+from hwpg_cli.robot.robot_file import SIDES
+from hwpg_cli.steps.footsteps import LEFT, RIGHT
+
+
+def waist_poses(result: PlanResult) -> tuple[np.ndarray, np.ndarray]:
+    """(rows, 3) waist positions and (rows, 3, 3) orientations (the CoM point for a point mass)."""
+    if result.motion is not None:
+        q = result.motion.posture.q
+        x, y, z, w = q[:, 3], q[:, 4], q[:, 5], q[:, 6]
+        R = np.empty((q.shape[0], 3, 3))
+        R[:, 0, 0], R[:, 0, 1], R[:, 0, 2] = 1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)
+        R[:, 1, 0], R[:, 1, 1], R[:, 1, 2] = 2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)
+        R[:, 2, 0], R[:, 2, 1], R[:, 2, 2] = 2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)
+        return q[:, :3].copy(), R
+    yaw = result.com.yaw
+    c, s = np.cos(yaw), np.sin(yaw)
+    R = np.zeros((yaw.shape[0], 3, 3))
+    R[:, 0, 0], R[:, 0, 1], R[:, 1, 0], R[:, 1, 1], R[:, 2, 2] = c, -s, s, c, 1.0
+    return result.com.position.copy(), R
+
+
+def zmp_in_waist(result: PlanResult) -> np.ndarray:
+    """The ZMP reference (on the ground) in the waist frame: R_waistᵀ·(p_zmp − p_waist)."""
+    p, R = waist_poses(result)
+    z = np.zeros((p.shape[0], 3))
+    z[:, :2] = result.zmp_reference
+    return np.einsum("nji,nj->ni", R, z - p)
+
+
+def footstep_table(result: PlanResult) -> dict[str, np.ndarray]:
+    plan, tl, T = result.plan, result.timeline, result.params.period
+    end_time = result.time[-1]
+    pos, yaw, side, t_land, t_lift = [], [], [], [], []
+    lift_of = {}
+    for st, ph in zip(plan.steps, tl.swings):
+        lift_of.setdefault(st.side, []).append(ph.ss * T)
+    next_lift = {s: iter(v) for s, v in lift_of.items()}
+    for s, pose in ((LEFT, plan.left0), (RIGHT, plan.right0)):
+        pos.append((pose.x, pose.y, 0.0)), yaw.append(pose.yaw), side.append(s), t_land.append(0.0)
+        t_lift.append(next(next_lift[s], end_time) if s in next_lift else end_time)
+    for st, ph in zip(plan.steps, tl.swings):
+        pos.append((st.target.x, st.target.y, 0.0)), yaw.append(st.target.yaw), side.append(st.side)
+        t_land.append(ph.end * T)
+        t_lift.append(next(next_lift[st.side], end_time))
+    return {"position": np.array(pos), "yaw": np.array(yaw), "side": np.array(side, dtype=np.int8),
+            "t_land": np.array(t_land), "t_liftoff": np.array(t_lift)}
+
+
+def plan_datasets(result: PlanResult) -> dict[str, Dataset]:
+    com, c1 = result.com, result.com_stage1
+    ds: dict[str, Dataset] = {
+        "time": Dataset(result.time, "s"),
+        "com/position": Dataset(com.position, "m", "world"),
+        "com/velocity": Dataset(com.velocity, "m/s", "world"),
+        "com/acceleration": Dataset(com.acceleration, "m/s^2", "world"),
+        "com/position_stage1": Dataset(c1.position, "m", "world"),
+        "com/yaw": Dataset(com.yaw, "rad", "world"),
+        "zmp/reference": Dataset(result.zmp_reference, "m", "world"),
+        "zmp/target_waist": Dataset(zmp_in_waist(result), "m", "waist"),
+    }
+    for side in SIDES:
+        f = result.feet.side(side)
+        ds[f"feet/{side}/position"] = Dataset(f.position, "m", "world")
+        ds[f"feet/{side}/orientation"] = Dataset(f.quaternion(), "", "world", quat_order="xyzw")
+        ds[f"feet/{side}/yaw"] = Dataset(f.yaw, "rad", "world")
+        ds[f"feet/{side}/pitch"] = Dataset(f.pitch, "rad", "world")
+        ds[f"feet/{side}/contact"] = Dataset(f.contact, "", "")
+        for name, (values, units, frame) in f.extra.items():
+            ds[f"feet/{side}/{name}"] = Dataset(values, units, frame)
+    for name, (values, units, frame) in com.extra.items():
+        ds[name] = Dataset(values, units, frame)
+    table = footstep_table(result)
+    units = {"position": ("m", "world"), "yaw": ("rad", "world"), "side": ("", ""), "t_land": ("s", ""),
+             "t_liftoff": ("s", "")}
+    for k, v in table.items():
+        ds[f"footsteps/{k}"] = Dataset(v, *units[k])
+    m = result.motion
+    if m is not None:
+        names = result.robot.joint_names()
+        ds["joints/q"] = Dataset(m.posture.q, "m, rad", "world", joint_names=names, quat_order="xyzw")
+        ds["joints/v"] = Dataset(m.v, "m/s, rad/s", "local")
+        ds["joints/a"] = Dataset(m.a, "m/s^2, rad/s^2", "local")
+        ds["zmp/multibody"] = Dataset(m.zmp, "m", "world")
+        ds["com/multibody"] = Dataset(m.com, "m", "world")
+        model = result.robot.model
+        ds["joints/limits/lower"] = Dataset(model.lowerPositionLimit[7:], "rad", "")
+        ds["joints/limits/upper"] = Dataset(model.upperPositionLimit[7:], "rad", "")
+        ds["joints/limits/velocity"] = Dataset(model.velocityLimit[6:], "rad/s", "")
+        ds["joints/limits/effort"] = Dataset(model.effortLimit[6:], "N.m", "")
+        if result.motion_stage1 is not None:
+            ds["zmp/multibody_stage1"] = Dataset(result.motion_stage1.zmp, "m", "world")
+    return ds
+
+
+def write_plan(result: PlanResult, path: Path, script_text: str, script_name: str) -> None:
+    """Write the complete trajectory file of ``result`` at ``path`` (inside ``atomic_output``)."""
+    spec = result.spec
+    attrs = {
+        "hwpg_version": __version__,
+        "robot": spec.name,
+        "robot_file": spec.text,
+        "robot_model": result.robot.model_label,
+        "multibody": result.motion is not None,
+        "script": script_text,
+        "script_name": script_name,
+        "parameters": result.parameters_json,
+        "control_period": result.params.period,
+        "com_height": float(result.com.position[0, 2]),
+        "gravity": 9.81,
+        "zmp_algorithm": result.algorithm.name,
+        "stages": result.stages,
+        "zmp_frame": result.params.zmp_frame,
+        "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+    }
+    sole = spec.sole
+    groups = {"footsteps": {"sole_xmin": sole.xmin, "sole_xmax": sole.xmax, "sole_ymin": sole.ymin,
+                            "sole_ymax": sole.ymax}}
+    if result.motion is not None:
+        groups["joints"] = {
+            "joint_names": result.robot.joint_names(), "quat_order": "xyzw",
+            "legs": json.dumps({s: list(result.robot.legs[s].joint_names) for s in SIDES}),
+            "reference_pose": spec.reference_pose}
+    write_trajectory(path, attrs, plan_datasets(result), groups)

@@ -1,0 +1,1 @@
+"""The command language of jrl-walkgen (``:name arg arg …``): tokens, registry, parser."""

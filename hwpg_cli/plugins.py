@@ -1,0 +1,38 @@
+"""Loading the strategies: each module registers its commands and classes when imported.
+
+The built-in strategies are listed here in pipeline order; third-party ones
+are found through the ``hwpg.plugins`` entry-point group (a module path), so a
+package of its own can add a strategy without touching hwpg.
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.metadata
+
+BUILTIN = (
+    "hwpg_cli.steps.step_stack",        # :stepseq, :arc, … → footsteps (walk modes 0, 5)
+    "hwpg_cli.zmp.kajita",              # ZMP reference: Kajita heuristic
+    "hwpg_cli.feet.polynomial",         # feet: quintic / quartic polynomials
+    "hwpg_cli.com.kajita",              # CoM: Kajita preview control
+    "hwpg_cli.posture.arm_swing",       # :armparameters
+    "hwpg_cli.posture.waist_bound",     # posture: waist bound to the CoM, leg IK
+    "hwpg_cli.pipeline",                # :samplingperiod, :SetAlgoForZmpTrajectory, :SetZMPFrame
+)
+
+_loaded = False
+
+
+def load_plugins() -> None:
+    """Import every strategy module once (built-in, then entry points)."""
+    global _loaded
+    if _loaded:
+        return
+    for mod in BUILTIN:
+        importlib.import_module(mod)
+    for ep in importlib.metadata.entry_points(group="hwpg.plugins"):
+        importlib.import_module(ep.value)
+    from hwpg_cli.pipeline import check_strategies
+
+    check_strategies()
+    _loaded = True

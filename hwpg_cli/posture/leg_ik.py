@@ -1,0 +1,229 @@
+"""Closed-form (Kajita-style) inverse kinematics of a 6-dof leg, vectorised over samples.
+
+The leg must be a serial chain hip yaw, hip roll, hip pitch / knee pitch / ankle pitch,
+ankle roll, with the three hip axes meeting at one point (the hip centre), the two ankle
+axes meeting at another (the ankle centre), and, at q = 0, the thigh and shank straight
+along the yaw axis below the hip centre (Talos, HRP-2 ...).  Axis signs, a rotated leg
+mount and any constant ankle→sole placement are allowed: they are folded into a
+"canonical" leg frame (x forward, y = pitch axis, z = yaw axis, up) and per-joint signs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+import pinocchio as pin
+
+_AXES = {"X": np.array([1.0, 0.0, 0.0]), "Y": np.array([0.0, 1.0, 0.0]), "Z": np.array([0.0, 0.0, 1.0])}
+
+
+class LegStructureError(ValueError):
+    """The chain does not have the structure the closed form needs (use the Newton IK)."""
+
+
+@dataclass(frozen=True, eq=False)  # eq=False: numpy fields
+class LegGeometry:
+    """Constant geometry of a leg chain, in the frame of the joint the leg hangs from.
+
+    ``hip_center`` [m] and ``leg_rot`` (columns: canonical forward, pitch axis, up) are
+    given in the parent (base / free-flyer) frame; ``sole_rot`` and ``sole_offset`` [m]
+    are the sole frame's placement in the canonical ankle frame (which is ``leg_rot`` at
+    q = 0); ``signs`` maps canonical angles to joint values (q = signs * theta).
+    """
+
+    joint_names: tuple[str, ...]
+    joint_ids: tuple[int, ...]
+    q_indices: tuple[int, ...]
+    v_indices: tuple[int, ...]
+    parent_joint: int
+    sole_frame: str
+    hip_center: np.ndarray  # (3,) [m]
+    leg_rot: np.ndarray  # (3, 3)
+    thigh: float  # hip centre -> knee axis [m]
+    shank: float  # knee axis -> ankle centre [m]
+    sole_rot: np.ndarray  # (3, 3)
+    sole_offset: np.ndarray  # (3,) ankle centre -> sole frame [m]
+    signs: np.ndarray  # (6,) of +-1
+    lower: np.ndarray  # (6,) [rad]
+    upper: np.ndarray  # (6,) [rad]
+
+    @classmethod
+    def from_model(
+        cls, model: pin.Model, joint_names: Sequence[str], sole_frame: str, tol: float = 1e-9
+    ) -> LegGeometry:
+        """Inspect ``model`` and return the leg geometry, or raise LegStructureError.
+
+        ``joint_names`` in chain order: hip yaw, hip roll, hip pitch, knee, ankle pitch,
+        ankle roll.  ``tol`` [m or unit-vector components] bounds every structural check.
+        """
+        names = tuple(joint_names)
+        if len(names) != 6:
+            raise LegStructureError(f"a leg needs 6 joints, got {len(names)}: {names}")
+        ids = []
+        for name in names:
+            if not model.existJointName(name):
+                raise LegStructureError(f"no joint named {name!r} in the model")
+            ids.append(model.getJointId(name))
+        for prev, jid in zip(ids, ids[1:]):
+            if model.parents[jid] != prev:
+                raise LegStructureError(f"{model.names[jid]} is not a child of {model.names[prev]}")
+        if not model.existFrame(sole_frame):
+            raise LegStructureError(f"no frame named {sole_frame!r} in the model")
+        frame = model.frames[model.getFrameId(sole_frame)]
+        if frame.parentJoint != ids[-1]:
+            raise LegStructureError(f"frame {sole_frame!r} is not attached to {names[-1]}")
+
+        # Joint frames and axes at q = 0 in the parent frame (revolute: identity motion at 0).
+        oM, origins, axes = pin.SE3.Identity(), [], []
+        for jid in ids:
+            joint = model.joints[jid]
+            kind = joint.shortname().removeprefix("JointModel")
+            if kind in ("RX", "RY", "RZ"):
+                axis = _AXES[kind[1]]
+            elif kind == "RevoluteUnaligned":
+                axis = np.asarray(joint.extract().axis, dtype=float)
+            else:
+                raise LegStructureError(f"{model.names[jid]} is a {kind} joint, not a bounded revolute one")
+            oM = oM * model.jointPlacements[jid]
+            origins.append(oM.translation.copy())
+            axes.append(oM.rotation @ axis / np.linalg.norm(axis))
+        oM_sole = oM * frame.placement
+
+        hip = _lines_meet(origins[:3], axes[:3], tol, "hip yaw, roll and pitch axes")
+        ankle = _lines_meet(origins[4:], axes[4:], tol, "ankle pitch and roll axes")
+        # Knee: the point of its axis closest to the hip centre.
+        knee = origins[3] + axes[3] * np.dot(hip - origins[3], axes[3])
+        up = hip - knee
+        thigh = float(np.linalg.norm(up))
+        if thigh < tol:
+            raise LegStructureError("the knee axis passes through the hip centre")
+        ez = up / thigh
+        if np.linalg.norm(np.cross(axes[0], ez)) > tol:
+            raise LegStructureError(
+                "at q = 0 the thigh (hip centre -> knee axis) is not along the hip yaw axis"
+            )
+        ex = np.cross(axes[2], ez)
+        if abs(np.linalg.norm(ex) - 1.0) > tol:
+            raise LegStructureError("the hip pitch axis is not perpendicular to the thigh")
+        # Orient the canonical x with the base's forward so that theta_knee >= 0 is knee-forward.
+        if ex[0] < 0.0:
+            ex = -ex
+        leg_rot = np.column_stack([ex, np.cross(ez, ex), ez])
+        expected = (2, 0, 1, 1, 1, 0)  # canonical axis of each joint: z x y y y x
+        signs = np.array([np.dot(a, leg_rot[:, k]) for a, k in zip(axes, expected)])
+        if np.any(np.abs(np.abs(signs) - 1.0) > tol):
+            raise LegStructureError(
+                f"joint axes in the leg frame are {np.round(signs, 6)} along z x y y y x: "
+                "not yaw-roll-pitch / pitch / pitch-roll"
+            )
+        shank_vec = leg_rot.T @ (ankle - knee)
+        if np.hypot(shank_vec[0], shank_vec[1]) > tol or shank_vec[2] > -tol:
+            raise LegStructureError(f"the ankle centre is not straight below the knee at q = 0 ({shank_vec})")
+        q_idx = tuple(int(model.joints[j].idx_q) for j in ids)
+        return cls(
+            joint_names=names,
+            joint_ids=tuple(ids),
+            q_indices=q_idx,
+            v_indices=tuple(int(model.joints[j].idx_v) for j in ids),
+            parent_joint=int(model.parents[ids[0]]),
+            sole_frame=sole_frame,
+            hip_center=hip,
+            leg_rot=leg_rot,
+            thigh=thigh,
+            shank=float(-shank_vec[2]),
+            sole_rot=leg_rot.T @ oM_sole.rotation,
+            sole_offset=leg_rot.T @ (oM_sole.translation - ankle),
+            signs=np.sign(signs),
+            lower=model.lowerPositionLimit[list(q_idx)].copy(),
+            upper=model.upperPositionLimit[list(q_idx)].copy(),
+        )
+
+    def within_limits(self, q: np.ndarray, tol: float = 0.0) -> np.ndarray:
+        """(N,) bool: every joint of ``q`` (N, 6) [rad] inside its limits widened by ``tol``."""
+        return np.all((q >= self.lower - tol) & (q <= self.upper + tol), axis=-1)
+
+
+@dataclass(frozen=True, eq=False)
+class LegIKResult:
+    """Closed-form leg IK for N samples."""
+
+    q: np.ndarray  # (N, 6) joint angles in chain order [rad]
+    reach: np.ndarray  # (N,) hip-ankle distance / (thigh + shank) [-]
+    reachable: np.ndarray  # (N,) bool: the ankle target is at a reachable distance
+
+
+def solve_leg_ik(
+    geom: LegGeometry,
+    base_pos: np.ndarray,
+    base_rot: np.ndarray,
+    sole_pos: np.ndarray,
+    sole_rot: np.ndarray,
+) -> LegIKResult:
+    """Joint angles putting the sole frame at (sole_pos [m], sole_rot) for N samples at once.
+
+    All poses are in the world frame; ``base_*`` is the placement of the leg's parent joint
+    (the free-flyer).  Shapes (N, 3) and (N, 3, 3); a single pose (3,) / (3, 3) broadcasts
+    against N of the other.  Branch: knee forward (theta_knee >= 0), hip yaw in
+    [-pi/2, pi/2].  Out of reach, the knee is straight (fully folded if the target is too
+    close), the leg points at the target, the sole orientation stays exact and
+    ``reachable`` is False.
+    """
+    base_pos, sole_pos = np.atleast_2d(base_pos), np.atleast_2d(sole_pos)
+    base_rot, sole_rot = np.reshape(base_rot, (-1, 3, 3)), np.reshape(sole_rot, (-1, 3, 3))
+    l1, l2 = geom.thigh, geom.shank
+    hip_rot = base_rot @ geom.leg_rot
+    hip_pos = base_pos + base_rot @ geom.hip_center
+    ankle_rot = sole_rot @ geom.sole_rot.T
+    ankle_pos = sole_pos - ankle_rot @ geom.sole_offset
+    # Hip centre seen from the ankle frame: gives ankle roll, knee and ankle pitch directly.
+    r = np.einsum("nji,nj->ni", ankle_rot, hip_pos - ankle_pos)
+    c2 = np.einsum("ni,ni->n", r, r)
+    dist = np.sqrt(c2)
+    # sin/cos of the knee from the triangle; the product form stays accurate near straight.
+    s_knee = np.sqrt(np.clip(((l1 + l2) ** 2 - c2) * (c2 - (l1 - l2) ** 2), 0.0, None))
+    knee = np.arctan2(s_knee, c2 - l1 * l1 - l2 * l2)
+    ankle_roll = np.arctan2(r[:, 1], r[:, 2])
+    ankle_pitch = np.arctan2(-r[:, 0], np.hypot(r[:, 1], r[:, 2])) - np.arctan2(
+        l1 * np.sin(knee), l1 * np.cos(knee) + l2
+    )
+    # Remaining hip rotation Rz(yaw) Rx(roll) Ry(pitch), in the hip frame.
+    m = np.swapaxes(hip_rot, 1, 2) @ ankle_rot @ _rot_x(-ankle_roll) @ _rot_y(-(knee + ankle_pitch))
+    s = np.where(m[:, 1, 1] >= 0.0, 1.0, -1.0)  # yaw closest to 0
+    yaw = np.arctan2(-s * m[:, 0, 1], s * m[:, 1, 1])
+    cy, sy = np.cos(yaw), np.sin(yaw)
+    roll = np.arctan2(m[:, 2, 1], cy * m[:, 1, 1] - sy * m[:, 0, 1])
+    pitch = np.arctan2(cy * m[:, 0, 2] + sy * m[:, 1, 2], cy * m[:, 0, 0] + sy * m[:, 1, 0])
+    theta = np.stack([yaw, roll, pitch, knee, ankle_pitch, ankle_roll], axis=1)
+    eps = 1e-12
+    reachable = (dist <= (l1 + l2) * (1 + eps)) & (dist >= abs(l1 - l2) * (1 - eps))
+    return LegIKResult(q=theta * geom.signs, reach=dist / (l1 + l2), reachable=reachable)
+
+
+def leg_chain_q_indices(model: pin.Model, joint_names: Sequence[str]) -> np.ndarray:
+    """Indices in the configuration vector of the (1-dof) joints ``joint_names``."""
+    return np.array([model.joints[model.getJointId(n)].idx_q for n in joint_names], dtype=int)
+
+
+def _lines_meet(points: list[np.ndarray], dirs: list[np.ndarray], tol: float, what: str) -> np.ndarray:
+    """Least-squares meeting point of lines (point, unit direction); raise if they miss it."""
+    projs = [np.eye(3) - np.outer(d, d) for d in dirs]
+    try:
+        x = np.linalg.solve(sum(projs), sum(p @ o for p, o in zip(projs, points)))
+    except np.linalg.LinAlgError:
+        raise LegStructureError(f"the {what} are parallel") from None
+    miss = max(np.linalg.norm(p @ (x - o)) for p, o in zip(projs, points))
+    if miss > tol:
+        raise LegStructureError(f"the {what} do not intersect (miss by {miss:.3g} m)")
+    return x
+
+
+def _rot_x(a: np.ndarray) -> np.ndarray:
+    c, s, o, z = np.cos(a), np.sin(a), np.ones_like(a), np.zeros_like(a)
+    return np.stack([o, z, z, z, c, -s, z, s, c], axis=-1).reshape(-1, 3, 3)
+
+
+def _rot_y(a: np.ndarray) -> np.ndarray:
+    c, s, o, z = np.cos(a), np.sin(a), np.ones_like(a), np.zeros_like(a)
+    return np.stack([c, z, s, z, o, z, -s, z, c], axis=-1).reshape(-1, 3, 3)

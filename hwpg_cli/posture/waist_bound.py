@@ -1,0 +1,190 @@
+"""Posture with the waist rigidly bound to the CoM (jrl-walkgen's ComAndFootRealizationByGeometry).
+
+The free flyer keeps the offset from the CoM that it has in the reference pose,
+turned by the CoM yaw; the legs follow the sole trajectories exactly by
+inverse kinematics (closed form where the legs' axes allow it, damped Newton
+otherwise); the arms swing by the ``:armparameters`` heuristic; every other
+joint stays at the reference pose. Unreachable feet and joint-limit violations
+reject the plan (exit 3) with the time, the joint and the amount.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hwpg_cli.errors import PlanRejected
+from hwpg_cli.feet.base import FeetTrajectories
+from hwpg_cli.posture.arm_swing import arm_swing_angles
+from hwpg_cli.posture.base import Posture, register_posture_realizer
+from hwpg_cli.posture.leg_ik import LegGeometry, LegStructureError, solve_leg_ik
+from hwpg_cli.robot.multibody import MultibodyRobot
+from hwpg_cli.robot.robot_file import SIDES
+
+NAME = "waist bound to the CoM"
+LIMIT_TOLERANCE = 1e-9  # [rad] joints at a limit in the reference pose are not violations
+
+
+def _yaw_rotations(yaw: np.ndarray) -> np.ndarray:
+    c, s = np.cos(yaw), np.sin(yaw)
+    R = np.zeros(yaw.shape + (3, 3))
+    R[..., 0, 0], R[..., 0, 1], R[..., 1, 0], R[..., 1, 1], R[..., 2, 2] = c, -s, s, c, 1.0
+    return R
+
+
+def _quat_vectorised(R: np.ndarray) -> np.ndarray:
+    # Shepperd's method on the largest of w, x, y, z for accuracy.
+    tr = np.trace(R, axis1=1, axis2=2)
+    d = np.stack((tr, R[:, 0, 0], R[:, 1, 1], R[:, 2, 2]), axis=1)
+    k = np.argmax(d, axis=1)
+    q = np.empty((R.shape[0], 4))
+    for case in range(4):
+        m = k == case
+        if not m.any():
+            continue
+        r = R[m]
+        if case == 0:
+            s = 2.0 * np.sqrt(1.0 + tr[m])
+            q[m] = np.column_stack((r[:, 2, 1] - r[:, 1, 2], r[:, 0, 2] - r[:, 2, 0], r[:, 1, 0] - r[:, 0, 1], s * s / 4)) / s[:, None]
+        else:
+            i = case - 1
+            j, l = (i + 1) % 3, (i + 2) % 3
+            s = 2.0 * np.sqrt(1.0 + r[:, i, i] - r[:, j, j] - r[:, l, l])
+            v = np.empty((r.shape[0], 4))
+            v[:, i] = s * s / 4
+            v[:, j] = r[:, j, i] + r[:, i, j]
+            v[:, l] = r[:, l, i] + r[:, i, l]
+            v[:, 3] = r[:, l, j] - r[:, j, l]
+            q[m] = v / s[:, None]
+    q *= np.where(q[:, 3:4] < 0, -1.0, 1.0)
+    return q
+
+
+@register_posture_realizer
+class WaistBoundRealization:
+    """Waist bound to the CoM, leg IK, arm swing, the rest at the reference pose."""
+
+    name = NAME
+
+    def __init__(self, robot: MultibodyRobot, arm_gain: float, com_reference: np.ndarray):
+        """
+        Args:
+            robot: the multibody robot.
+            arm_gain: ``:armparameters`` gain.
+            com_reference: CoM of the reference pose [m]; the waist keeps its offset from it.
+        """
+        self.robot = robot
+        self.arm_gain = arm_gain
+        q0 = robot.q_ref
+        self.q_ref = q0
+        self.R_base_ref = _quat_to_matrix(q0[3:7])
+        self.offset = q0[:3] - com_reference  # waist − CoM in the reference pose (yaw 0)
+        self.legs = {}
+        self.newton = False
+        for side in SIDES:
+            leg = robot.legs[side]
+            try:
+                self.legs[side] = LegGeometry.from_model(robot.model, leg.joint_names, robot.spec.legs[side].sole_frame)
+            except LegStructureError:
+                self.newton = True
+        # The feet's forward offset from the waist in the reference pose (arm-swing origin).
+        left, right = robot.sole_placements(q0)
+        self.foot_ahead0 = {"left": left.translation[0] - q0[0], "right": right.translation[0] - q0[0]}
+
+    @classmethod
+    def from_context(cls, ctx) -> WaistBoundRealization:
+        return cls(ctx.robot, ctx.params.arm_gain, ctx.com_reference)
+
+    def base_poses(self, com: np.ndarray, com_yaw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        Rz = _yaw_rotations(com_yaw)
+        pos = com + Rz @ self.offset
+        return pos, Rz @ self.R_base_ref
+
+    def realize(self, com: np.ndarray, com_yaw: np.ndarray, feet: FeetTrajectories, time: np.ndarray) -> Posture:
+        n = com.shape[0]
+        base_pos, base_rot = self.base_poses(com, com_yaw)
+        q = np.repeat(self.q_ref[None, :], n, axis=0)
+        q[:, :3] = base_pos
+        q[:, 3:7] = _quat_vectorised(base_rot)
+        reach = np.empty((n, 2))
+        for i, side in enumerate(SIDES):
+            ft = feet.side(side)
+            pos = ft.position[:n]
+            rot = ft.rotation()[:n]
+            if self.newton:
+                res_q, res_reach, ok = self._newton(side, q, pos, rot)
+            else:
+                geom = self.legs[side]
+                res = solve_leg_ik(geom, base_pos, base_rot, pos, rot)
+                res_q, res_reach, ok = res.q, res.reach, res.reachable
+            if not ok.all():
+                k = int(np.argmin(ok))
+                raise PlanRejected(
+                    f"the {side} foot is out of reach at t = {time[k]:.3f} s: hip–ankle distance "
+                    f"{res_reach[k] * 100:.1f} % of the leg length (lower :comheight, shorten the steps, "
+                    f"or check the step sequence)")
+            q[:, self.robot.legs[side].q_idx] = res_q
+            reach[:, i] = res_reach
+        if self.arm_gain and self.robot.arm_swing is not None:
+            sw = self.robot.arm_swing
+            Rz_t = np.swapaxes(_yaw_rotations(com_yaw), 1, 2)
+            for side in SIDES:
+                rel = feet.side(side).position[:n] - base_pos
+                ahead = np.einsum("nij,nj->ni", Rz_t, rel)[:, 0] - self.foot_ahead0[side]
+                q[:, sw.q_idx[side]] += arm_swing_angles(self.arm_gain, ahead, sw.dx_dq[side])
+        self.check_limits(q, time)
+        return Posture(q=q, leg_reach=reach)
+
+    def _newton(self, side: str, q: np.ndarray, pos: np.ndarray, rot: np.ndarray):
+        import pinocchio as pin
+
+        from hwpg_cli.posture.newton_ik import solve_leg_ik_newton
+
+        model, data = self.robot.model, self.robot.model.createData()
+        leg = self.robot.legs[side]
+        out = np.empty((q.shape[0], len(leg.q_idx)))
+        ok = np.ones(q.shape[0], dtype=bool)
+        qk = q[0].copy()
+        for k in range(q.shape[0]):
+            qk[:7] = q[k, :7]
+            res = solve_leg_ik_newton(model, data, qk, leg.joint_ids, leg.sole_frame_id, pin.SE3(rot[k], pos[k]))
+            qk = res.q
+            out[k] = qk[leg.q_idx]
+            ok[k] = res.converged
+        return out, np.where(ok, 0.0, 1.0), ok
+
+    def moving_joints(self) -> list[int]:
+        """Configuration indices of the joints this realization moves."""
+        idx = [i for side in SIDES for i in self.robot.legs[side].q_idx]
+        if self.arm_gain and self.robot.arm_swing is not None:
+            idx += list(self.robot.arm_swing.q_idx.values())
+        return idx
+
+    def check_limits(self, q: np.ndarray, time: np.ndarray) -> None:
+        model = self.robot.model
+        idx = np.array(self.moving_joints())
+        lo, hi = model.lowerPositionLimit[idx], model.upperPositionLimit[idx]
+        below = lo - LIMIT_TOLERANCE - q[:, idx]
+        above = q[:, idx] - hi - LIMIT_TOLERANCE
+        worst = np.maximum(below, above)
+        if (worst > 0).any():
+            k, j = np.unravel_index(np.argmax(worst), worst.shape)
+            name = model.names[_joint_of_q(model, idx[j])]
+            which = "lower" if below[k, j] > above[k, j] else "upper"
+            limit = lo[j] if which == "lower" else hi[j]
+            raise PlanRejected(
+                f"joint {name} exceeds its {which} limit at t = {time[k]:.3f} s: {q[k, idx[j]]:.4f} rad against "
+                f"{limit:.4f} rad (by {worst[k, j]:.4f} rad)")
+
+
+def _joint_of_q(model, iq: int) -> int:
+    for j in range(1, model.njoints):
+        if model.joints[j].idx_q <= iq < model.joints[j].idx_q + model.joints[j].nq:
+            return j
+    return 0
+
+
+def _quat_to_matrix(qxyzw: np.ndarray) -> np.ndarray:
+    import pinocchio as pin
+
+    x, y, z, w = qxyzw
+    return pin.Quaternion(w, x, y, z).toRotationMatrix()

@@ -1,0 +1,1 @@
+"""Robot descriptions: robot files (``robots/*.toml``) → models the pipeline uses."""

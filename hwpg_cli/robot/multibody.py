@@ -1,0 +1,168 @@
+"""A multibody robot: the pinocchio model, its reference pose on the ground, its legs.
+
+Built once per plan from a :class:`RobotSpec`; every name the robot file gives
+is checked against the model, with the valid names in the error.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from hwpg_cli.errors import RobotFileError
+from hwpg_cli.robot.model_files import ModelFilesNotFound, example_robot_data_version, model_file
+from hwpg_cli.robot.robot_file import SIDES, RobotSpec
+
+
+@dataclass(frozen=True)
+class Leg:
+    """A leg in the model.
+
+    Attributes:
+        side: ``"left"`` or ``"right"``.
+        joint_names: hip to ankle.
+        joint_ids: pinocchio joint ids.
+        q_idx: indices of the leg joints in the configuration vector.
+        v_idx: indices in the velocity vector.
+        sole_frame_id: pinocchio frame id of the sole.
+    """
+
+    side: str
+    joint_names: tuple[str, ...]
+    joint_ids: tuple[int, ...]
+    q_idx: np.ndarray
+    v_idx: np.ndarray
+    sole_frame_id: int
+
+
+@dataclass(frozen=True)
+class ArmSwing:
+    """Arm-swing joints with their hand-x sensitivity at the reference pose [m/rad]."""
+
+    q_idx: dict[str, int]
+    dx_dq: dict[str, float]
+
+
+class MultibodyRobot:
+    """The pinocchio model of a robot and what hwpg derives from it.
+
+    Attributes:
+        spec: the robot file.
+        model: pinocchio model with a free-flyer root.
+        q_ref: reference configuration with the soles on the ground (world z = 0).
+        legs: ``{"left": Leg, "right": Leg}``.
+        mass: total mass [kg].
+        urdf_path: the URDF file.
+    """
+
+    def __init__(self, spec: RobotSpec):
+        import pinocchio as pin
+
+        self.spec = spec
+        try:
+            self.urdf_path = model_file(spec.urdf)
+            srdf = model_file(spec.srdf)
+        except ModelFilesNotFound as exc:
+            raise RobotFileError(f"{spec.source}: {exc}") from None
+        try:
+            self.model = pin.buildModelFromUrdf(str(self.urdf_path), pin.JointModelFreeFlyer())
+            pin.loadReferenceConfigurations(self.model, str(srdf))
+        except Exception as exc:  # noqa: BLE001 - pinocchio raises plain exceptions
+            raise RobotFileError(f"{spec.source}: cannot load {spec.urdf}: {exc}") from None
+        poses = [entry.key() for entry in self.model.referenceConfigurations]
+        if spec.reference_pose not in poses:
+            raise RobotFileError(f"{spec.source}: model.reference_pose {spec.reference_pose!r} is not in "
+                                 f"{spec.srdf} (expected one of: {', '.join(poses) or 'none'})")
+        self.data = self.model.createData()
+        self.legs = {side: self._leg(side) for side in SIDES}
+        self.arm_swing = self._arm_swing()
+        self.mass = float(sum(i.mass for i in self.model.inertias))
+        self.q_ref = self._on_ground(np.array(self.model.referenceConfigurations[spec.reference_pose]))
+        self.model_label = f"{spec.urdf} (example-robot-data {example_robot_data_version()})"
+
+    # -- checks of the robot file against the model -------------------------------------------
+    def _joint_id(self, name: str, key: str) -> int:
+        if not self.model.existJointName(name):
+            valid = ", ".join(self.model.names[1:])
+            raise RobotFileError(f"{self.spec.source}: {key}: no joint {name!r} in {self.spec.urdf} "
+                                 f"(expected one of: {valid})")
+        return self.model.getJointId(name)
+
+    def _frame_id(self, name: str, key: str) -> int:
+        if not self.model.existFrame(name):
+            valid = ", ".join(f.name for f in self.model.frames if f.type.name in ("BODY", "FIXED_JOINT", "OP_FRAME"))
+            raise RobotFileError(f"{self.spec.source}: {key}: no frame {name!r} in {self.spec.urdf} "
+                                 f"(expected one of: {valid})")
+        return self.model.getFrameId(name)
+
+    def _leg(self, side: str) -> Leg:
+        ls = self.spec.legs[side]
+        ids = tuple(self._joint_id(n, f"legs.{side}.joints") for n in ls.joints)
+        q_idx = np.array([self.model.joints[j].idx_q for j in ids])
+        v_idx = np.array([self.model.joints[j].idx_v for j in ids])
+        if any(self.model.joints[j].nq != 1 for j in ids):
+            raise RobotFileError(f"{self.spec.source}: legs.{side}.joints must be 1-dof joints")
+        fid = self._frame_id(ls.sole_frame, f"legs.{side}.sole_frame")
+        return Leg(side, ls.joints, ids, q_idx, v_idx, fid)
+
+    def _arm_swing(self) -> ArmSwing | None:
+        import pinocchio as pin
+
+        a = self.spec.arm_swing
+        if a is None:
+            return None
+        q = np.array(self.model.referenceConfigurations[self.spec.reference_pose])
+        q_idx, dx = {}, {}
+        for side, joint, hand in (("left", a.left_joint, a.left_hand_frame), ("right", a.right_joint, a.right_hand_frame)):
+            jid = self._joint_id(joint, f"arm_swing.{side}_joint")
+            fid = self._frame_id(hand, f"arm_swing.{side}_hand_frame")
+            iq = self.model.joints[jid].idx_q
+            # hand x per radian of the swing joint, in the waist frame, by central difference
+            xs = []
+            for dq in (-1e-5, 1e-5):
+                qq = q.copy()
+                qq[iq] += dq
+                pin.framesForwardKinematics(self.model, self.data, qq)
+                xs.append(self.data.oMf[fid].translation[0])
+            d = (xs[1] - xs[0]) / 2e-5
+            if abs(d) < 1e-3:
+                raise RobotFileError(f"{self.spec.source}: arm_swing.{side}_joint {joint!r} does not move "
+                                     f"{hand!r} along x at the reference pose (expected a swing joint)")
+            q_idx[side], dx[side] = iq, d
+        return ArmSwing(q_idx, dx)
+
+    def _on_ground(self, q: np.ndarray) -> np.ndarray:
+        """Shift the free flyer so that the soles' mean height is 0 (the world ground)."""
+        import pinocchio as pin
+
+        q = q.copy()
+        q[:2] = 0.0
+        pin.framesForwardKinematics(self.model, self.data, q)
+        z = np.mean([self.data.oMf[leg.sole_frame_id].translation[2] for leg in self.legs.values()])
+        q[2] -= z
+        return q
+
+    # -- quantities of the reference pose -------------------------------------------------------
+    def sole_placements(self, q: np.ndarray):
+        """(left, right) sole SE3 placements of configuration ``q``."""
+        import pinocchio as pin
+
+        pin.framesForwardKinematics(self.model, self.data, q)
+        return tuple(self.data.oMf[self.legs[s].sole_frame_id].copy() for s in SIDES)
+
+    def com(self, q: np.ndarray) -> np.ndarray:
+        import pinocchio as pin
+
+        return pin.centerOfMass(self.model, self.data, q).copy()
+
+    def actuated_names(self) -> list[str]:
+        return list(self.model.names[2:])
+
+    def joint_names(self) -> list[str]:
+        return list(self.model.names[1:])
+
+    @property
+    def path(self) -> Path:
+        return self.urdf_path

@@ -1,0 +1,1 @@
+"""Step stack: the script's relative steps → absolute footsteps with their timing."""

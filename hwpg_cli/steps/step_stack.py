@@ -1,0 +1,197 @@
+"""The step stack (jrl-walkgen's StepStackHandler): step commands → a :class:`StepPlan`.
+
+Commands: ``:walkmode``, ``:stepseq``, ``:supportfoot``, ``:arc``, ``:lastsupport``,
+``:finish``, and the timing parameters ``:singlesupporttime``, ``:doublesupporttime``.
+
+Conventions (REFERENCE-BEHAVIOUR.md): each relative step is expressed in the
+frame of the *new* support foot. The first step of a walk is not a swing: it
+moves the ZMP from the world origin to the first support, and the sign of its y
+picks that foot (y < 0: the right foot supports, the left swings first). Every
+later step is a swing of the foot opposite the current support. The ZMP chain
+starts at the origin and follows the steps; the feet start at the robot's real
+soles and follow the same relative steps.
+"""
+
+from __future__ import annotations
+
+import math
+
+from hwpg_cli.language.parser import ScriptState, StepInstruction
+from hwpg_cli.language.registry import REGISTRY, Arg, CommandSpec, parameter
+from hwpg_cli.language.tokens import Location
+from hwpg_cli.steps.arc import arc_steps
+from hwpg_cli.steps.base import register_step_planner
+from hwpg_cli.steps.footsteps import LEFT, RIGHT, Footstep, Pose2D, RelativeStep, StepPlan, side_name
+
+HANDLER = "step stack"
+
+#: walk modes this build understands; others say which issue/planner provides them
+WALK_MODES = {0: "relative steps x y θ", 5: "relative steps x y θ tss tds (timing per step)"}
+
+parameter("singlesupporttime", Arg("t", float, "s", positive=True, maximum=60.0), default=(0.78,), handler=HANDLER,
+          help="duration of a single-support phase (one swing)")
+parameter("doublesupporttime", Arg("t", float, "s", positive=True, maximum=60.0), default=(0.02,), handler=HANDLER,
+          help="duration of a double-support phase (ZMP transfer between feet)")
+
+
+def _apply_walkmode(state: ScriptState, values: tuple, loc: Location) -> None:
+    from hwpg_cli.steps.base import STEP_PLANNERS
+
+    mode = values[0]
+    if mode not in STEP_PLANNERS:
+        known = ", ".join(f"{m} ({WALK_MODES.get(m, STEP_PLANNERS[m].name)})" for m in sorted(STEP_PLANNERS))
+        extra = " (walk mode 2, stepping over obstacles, is not available in this version)" if mode == 2 else ""
+        raise loc.error(f":walkmode {mode} is not available{extra} (expected one of: {known})")
+    state.set("walkmode", mode, loc)
+
+
+REGISTRY.register(CommandSpec(
+    name="walkmode", args=(Arg("mode", int, minimum=0),), default=(0,), apply=_apply_walkmode,
+    help="how :stepseq is read: 0 = x y θ per step, 5 = x y θ tss tds per step"), HANDLER)
+
+_TRIPLET = (Arg("x", float, "m"), Arg("y", float, "m"), Arg("theta", float, "deg"))
+_QUINTUPLET = _TRIPLET + (Arg("tss", float, "s", positive=True), Arg("tds", float, "s", positive=True))
+
+
+def _stepseq_schema(state: ScriptState) -> tuple[Arg, ...]:
+    return _QUINTUPLET if state.values.get("walkmode", 0) == 5 else _TRIPLET
+
+
+def _apply_stepseq(state: ScriptState, values: tuple, loc: Location) -> None:
+    state.add_step(StepInstruction("stepseq", values, loc, state.values.get("walkmode", 0)))
+    state.finished = True  # jrl-walkgen realizes a :stepseq at once
+
+
+def _apply_step(kind: str):
+    def apply(state: ScriptState, values: tuple, loc: Location) -> None:
+        state.add_step(StepInstruction(kind, values, loc, state.values.get("walkmode", 0)))
+    return apply
+
+
+def _apply_finish(state: ScriptState, values: tuple, loc: Location) -> None:
+    if not state.steps:
+        raise loc.error(":finish with no step before it (expected :supportfoot, :arc or :stepseq first)")
+    state.finished = True
+
+
+REGISTRY.register(CommandSpec(
+    name="stepseq", args=_TRIPLET, repeat=True, group_schema=_stepseq_schema, apply=_apply_stepseq,
+    help="a whole walk: the first step moves the ZMP onto the first support (sign of y picks it), "
+         "each later one is a swing, in the new support's frame"), HANDLER)
+REGISTRY.register(CommandSpec(
+    name="supportfoot", args=(Arg("side", int, minimum=-1, maximum=1),), apply=_apply_step("supportfoot"),
+    help="start a walk on support foot side (1 left, -1 right): the ZMP moves onto it"), HANDLER)
+REGISTRY.register(CommandSpec(
+    name="arc", args=(Arg("x", float, "m"), Arg("y", float, "m"), Arg("alpha", float, "deg"),
+                      Arg("foot", int, minimum=-1, maximum=1)),
+    apply=_apply_step("arc"),
+    help="walk along an arc centred at (x, y) through alpha degrees, starting on support foot (1 left, -1 right)"),
+    HANDLER)
+REGISTRY.register(CommandSpec(
+    name="lastsupport", args=(), apply=_apply_step("lastsupport"),
+    help="a last step that brings the feet side by side"), HANDLER)
+REGISTRY.register(CommandSpec(
+    name="finish", args=(), apply=_apply_finish,
+    help="end the walk built by :supportfoot / :arc / :lastsupport and plan it"), HANDLER)
+
+
+def relative_steps(state: ScriptState, half_spacing: float) -> list[RelativeStep]:
+    """Expand the step instructions into relative steps.
+
+    Args:
+        half_spacing: half the distance between the feet [m] (HRP-2: 0.095), used
+            by ``:supportfoot``, ``:arc`` and ``:lastsupport`` as jrl-walkgen uses 0.095.
+    """
+    if not state.steps:
+        raise _no_walk(state)
+    if not state.finished:
+        first = state.steps[0]
+        raise first.loc.error(f"the walk started by :{first.kind} is never finished (expected :finish after its steps)")
+    out: list[RelativeStep] = []
+    for ins in state.steps:
+        if ins.kind == "stepseq":
+            k = 5 if ins.walkmode == 5 else 3
+            for i in range(0, len(ins.values), k):
+                g = ins.values[i:i + k]
+                out.append(RelativeStep(g[0], g[1], g[2], ins.loc, *(g[3:5] if k == 5 else (None, None))))
+        elif ins.kind == "supportfoot":
+            side = ins.values[0]
+            if side == 0:
+                raise ins.loc.error(":supportfoot 0 (expected 1 for the left foot or -1 for the right foot)")
+            out.append(RelativeStep(0.0, side * half_spacing, 0.0, ins.loc))
+        elif ins.kind == "arc":
+            if not out:
+                raise ins.loc.error(":arc before any support foot (expected :supportfoot first)")
+            out.extend(arc_steps(*ins.values, previous=out, half_spacing=half_spacing, loc=ins.loc))
+        elif ins.kind == "lastsupport":
+            if len(out) < 2:
+                raise ins.loc.error(":lastsupport needs a step before it (expected :supportfoot and :arc first)")
+            last_support = -1 if out[-1].y < 0 else 1  # the foot that just landed
+            out.append(RelativeStep(0.0, -last_support * 2 * half_spacing, 0.0, ins.loc))
+    return out
+
+
+def _no_walk(state: ScriptState):
+    from hwpg_cli.errors import ScriptError
+
+    return ScriptError("the script plans no walk (expected :stepseq, or :supportfoot … :finish)",
+                       file=state.file, line=1, col=1)
+
+
+def build_step_plan(rel: list[RelativeStep], left0: Pose2D, right0: Pose2D, tss: float, tds: float,
+                    zmp_origin: Pose2D = Pose2D(0.0, 0.0, 0.0)) -> StepPlan:
+    """Chain relative steps into absolute footsteps (see the module docstring).
+
+    Args:
+        rel: relative steps; the first one only places the ZMP on the first support.
+        left0, right0: initial sole poses.
+        tss, tds: default single/double support times [s].
+        zmp_origin: where the ZMP chain starts.
+    """
+    first = rel[0]
+    if first.y == 0.0:
+        raise first.loc.error("the first step has y = 0 (expected y < 0 to start on the right foot, "
+                              "y > 0 to start on the left foot)")
+    support_side = RIGHT if first.y < 0 else LEFT
+    if len(rel) < 2:
+        raise first.loc.error("the walk has no swing (expected at least one step after the first, which only "
+                              "moves the ZMP onto the support foot)")
+    origin = zmp_origin
+    zmp = origin.compose(first.x, first.y, math.radians(first.yaw))
+    feet = {LEFT: left0, RIGHT: right0}
+    steps: list[Footstep] = []
+    for i, st in enumerate(rel[1:]):
+        swing = -support_side
+        if st.y * swing < 0:
+            raise st.loc.error(
+                f"step {i + 1} puts the {side_name(swing)} foot on the {side_name(-swing)} side of the "
+                f"{side_name(support_side)} foot (expected y {'>' if swing == LEFT else '<'} 0 for a "
+                f"{side_name(swing)} step: steps alternate feet)")
+        dyaw = math.radians(st.yaw)
+        support = feet[support_side]
+        target = support.compose(st.x, st.y, dyaw)
+        zmp_next = zmp.compose(st.x, st.y, dyaw)
+        steps.append(Footstep(
+            index=i, side=swing, start=feet[swing], target=target, support=support, zmp_support=zmp,
+            zmp_target=zmp_next, tss=st.tss if st.tss is not None else tss,
+            tds=st.tds if st.tds is not None else tds, loc=st.loc))
+        feet[swing] = target
+        zmp = zmp_next
+        support_side = swing
+    return StepPlan(left0=left0, right0=right0, zmp_start=origin, first_support=RIGHT if first.y < 0 else LEFT,
+                    steps=tuple(steps))
+
+
+@register_step_planner(0, 5)
+class StepStack:
+    """Relative steps chained from the robot's initial feet (walk modes 0 and 5)."""
+
+    name = HANDLER
+
+    @classmethod
+    def from_context(cls, ctx) -> StepStack:
+        return cls()
+
+    def build(self, ctx) -> StepPlan:
+        rel = relative_steps(ctx.state, ctx.half_spacing)
+        return build_step_plan(rel, ctx.left0, ctx.right0, ctx.params.tss, ctx.params.tds, ctx.zmp_origin)

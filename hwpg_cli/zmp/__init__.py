@@ -1,0 +1,1 @@
+"""ZMP reference strategies: footsteps → the ZMP the CoM generator tracks."""

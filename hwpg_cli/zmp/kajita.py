@@ -1,0 +1,71 @@
+"""Kajita's ZMP heuristic (jrl-walkgen's ZMPDiscretization).
+
+The ZMP stands at the origin for the initial 2·N_L samples; for each swing it
+moves linearly, during the double support, from its current (smoothed) value
+to the support foot's point of the ZMP chain, and stays there through the
+single support; at the end it moves to the midpoint of the last two supports.
+The whole is smoothed chunk by chunk (:mod:`hwpg_cli.zmp.smoothing`). The yaw
+turns with a cubic during each single support toward the landing foot's yaw.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hwpg_cli.language.registry import REGISTRY
+from hwpg_cli.steps.footsteps import StepPlan
+from hwpg_cli.steps.timeline import Timeline
+from hwpg_cli.zmp.base import ZmpReference, register_zmp_reference
+from hwpg_cli.zmp.smoothing import ChunkSmoother
+
+
+def cubic_blend(s: np.ndarray) -> np.ndarray:
+    """3s² − 2s³ on s clipped to [0, 1]: zero velocity at both ends."""
+    s = np.clip(s, 0.0, 1.0)
+    return s * s * (3.0 - 2.0 * s)
+
+
+@register_zmp_reference
+class KajitaZmpReference:
+    """The heuristic ZMP reference: the centre of the support foot, smoothed transfers."""
+
+    name = "Kajita heuristic"
+
+    @classmethod
+    def from_context(cls, ctx) -> KajitaZmpReference:
+        return cls()
+
+    def generate(self, plan: StepPlan, timeline: Timeline) -> ZmpReference:
+        T = timeline.period
+        sm = ChunkSmoother(T, timeline.total)
+        yaw = np.empty(timeline.total)
+        start = np.array([plan.zmp_start.x, plan.zmp_start.y])
+        sm.push(np.repeat(start[None, :], timeline.start, axis=0), initial=True)
+        yaw[: timeline.start] = plan.zmp_start.yaw
+        th = plan.zmp_start.yaw
+        for st, ph in zip(plan.steps, timeline.swings):
+            z0 = sm.last.copy()
+            target = np.array([st.zmp_support.x, st.zmp_support.y])
+            k = np.arange(ph.n_ds)[:, None]
+            ramp = z0 + k * (target - z0) / ph.n_ds
+            hold = np.repeat(target[None, :], ph.n_ss, axis=0)
+            sm.push(np.concatenate((ramp, hold)))
+            yaw[ph.ds:ph.ss] = th
+            # jrl-walkgen evaluates the cubic at k·T, k = 0 … n−1 (it ends just short of the target).
+            s = np.arange(ph.n_ss) * T / st.tss
+            yaw[ph.ss:ph.end] = th + cubic_blend(s) * (st.target.yaw - th)
+            th = yaw[ph.end - 1]
+        last = plan.steps[-1]
+        z0 = sm.last.copy()
+        mid = 0.5 * np.array([last.zmp_support.x + last.zmp_target.x, last.zmp_support.y + last.zmp_target.y])
+        n_move = timeline.end_hold - timeline.end_move
+        k = np.arange(1, n_move + 1)[:, None]
+        move = z0 + k * (mid - z0) / n_move
+        hold = np.repeat(mid[None, :], timeline.total - timeline.end_hold, axis=0)
+        sm.push(np.concatenate((move, hold)))
+        yaw[timeline.end_move:] = th
+        return ZmpReference(xy=sm.out, yaw=yaw)
+
+
+for _name in ("singlesupporttime", "doublesupporttime"):
+    REGISTRY.handles(_name, KajitaZmpReference.name)
