@@ -19,9 +19,9 @@ SIDES = ("left", "right")
 
 
 def builtin_robot_dirs() -> list[Path]:
-    """Folders holding the built-in robot files: installed copy first, then the source tree."""
-    pkg = Path(__file__).resolve().parent.parent
-    return [p for p in (pkg / "robots", pkg.parent / "robots") if p.is_dir()]
+    """Folders holding the built-in robot files (package data ``hwpg_cli/robots``)."""
+    d = Path(__file__).resolve().parent.parent / "robots"
+    return [d] if d.is_dir() else []
 
 
 def builtin_robot_names() -> list[str]:

@@ -26,7 +26,7 @@ from hwpg_cli.steps.footsteps import LEFT, RIGHT, Footstep, Pose2D, RelativeStep
 HANDLER = "step stack"
 
 #: walk modes this build understands; others say which issue/planner provides them
-WALK_MODES = {0: "relative steps x y θ", 5: "relative steps x y θ tss tds (timing per step)"}
+WALK_MODES = {0: "x y θ per step", 5: "x y θ tss tds per step"}
 
 parameter("singlesupporttime", Arg("t", float, "s", positive=True, maximum=60.0), default=(0.78,), handler=HANDLER,
           help="duration of a single-support phase (one swing)")
@@ -40,8 +40,8 @@ def _apply_walkmode(state: ScriptState, values: tuple, loc: Location) -> None:
     mode = values[0]
     if mode not in STEP_PLANNERS:
         known = ", ".join(f"{m} ({WALK_MODES.get(m, STEP_PLANNERS[m].name)})" for m in sorted(STEP_PLANNERS))
-        extra = " (walk mode 2, stepping over obstacles, is not available in this version)" if mode == 2 else ""
-        raise loc.error(f":walkmode {mode} is not available{extra} (expected one of: {known})")
+        what = " (stepping over obstacles)" if mode == 2 else ""
+        raise loc.error(f":walkmode {mode}{what} is not available in this version of hwpg (expected {known})")
     state.set("walkmode", mode, loc)
 
 
