@@ -53,7 +53,7 @@ class CartTable:
         return np.array([1.0, 0.0, -self.com_height / self.gravity])
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # eq=False: numpy fields, hashed by identity (cached per model)
 class PreviewGains:
     """Gains of the preview law.
 
@@ -144,13 +144,61 @@ def preview_control(model: CartTable, zmp_ref: np.ndarray, preview_samples: int,
     s = rest_integral(model, g, z[0]) if integral0 is None else np.array(integral0, dtype=float).reshape(m)
     # Preview term for every sample at once: w_k = Σ_j F_j z_{k+j}.
     w = np.lib.stride_tricks.sliding_window_view(z, NL, axis=0)[:n] @ g.F  # (n, m)
-    A, B, C = model.A, model.B, model.C
-    M = A - np.outer(B, g.Kx)  # closed-loop state matrix
-    out = np.empty((n, 3, m))
-    BKs = B[:, None] * g.Ks
-    Bcol = B[:, None]
-    for k in range(n):
-        x = M @ x + BKs * s + Bcol * w[k]
-        s = s + z[k] - C @ x
-        out[k] = x
+    X = np.vstack((x, s[None, :]))  # closed-loop state [x; s] (4, m)
+    out = _closed_loop(model, g).run(X, w, z[:n])
     return out
+
+
+class _ClosedLoop:
+    r"""The law and the model as one LTI system, simulated by blocks of samples.
+
+    With :math:`X = [x; s]` and input :math:`u_k = [w_k, z_k]`,
+    :math:`X_{k+1} = \Phi X_k + \Gamma u_k`. Over a block of ``m`` samples,
+    :math:`X_{k_0+i} = \Phi^i X_{k_0} + \sum_{j<i} \Phi^{i-1-j}\Gamma u_{k_0+j}`:
+    one matrix product per block instead of a Python step per sample.
+    """
+
+    BLOCK = 64
+
+    def __init__(self, model: CartTable, g: PreviewGains):
+        A, B, C = model.A, model.B, model.C
+        M = A - np.outer(B, g.Kx)
+        phi = np.zeros((4, 4))
+        phi[:3, :3] = M
+        phi[:3, 3] = B * g.Ks
+        phi[3, :3] = -C @ M
+        phi[3, 3] = 1.0 - (C @ B) * g.Ks
+        gamma = np.zeros((4, 2))
+        gamma[:3, 0] = B
+        gamma[3, 0] = -(C @ B)
+        gamma[3, 1] = 1.0
+        m = self.BLOCK
+        powers = [np.eye(4)]
+        for _ in range(m):
+            powers.append(phi @ powers[-1])
+        self.P = np.vstack(powers[1:])  # (4m, 4): Φ^1 … Φ^m
+        T = np.zeros((4 * m, 2 * m))
+        for i in range(1, m + 1):
+            for j in range(i):
+                T[4 * (i - 1):4 * i, 2 * j:2 * j + 2] = powers[i - 1 - j] @ gamma
+        self.T = T
+
+    def run(self, X: np.ndarray, w: np.ndarray, z: np.ndarray) -> np.ndarray:
+        """States x_{k+1} (n, 3, axes) from X_0 (4, axes) and inputs w, z (n, axes)."""
+        n, axes = w.shape
+        m = self.BLOCK
+        out = np.empty((n, 3, axes))
+        u = np.empty((n, 2, axes))
+        u[:, 0], u[:, 1] = w, z
+        for k0 in range(0, n, m):
+            b = min(m, n - k0)
+            Xs = self.P[: 4 * b] @ X + self.T[: 4 * b, : 2 * b] @ u[k0:k0 + b].reshape(2 * b, axes)
+            Xs = Xs.reshape(b, 4, axes)
+            out[k0:k0 + b] = Xs[:, :3]
+            X = Xs[-1]
+        return out
+
+
+@functools.lru_cache(maxsize=16)
+def _closed_loop(model: CartTable, g: PreviewGains) -> _ClosedLoop:
+    return _ClosedLoop(model, g)

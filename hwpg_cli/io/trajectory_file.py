@@ -27,7 +27,9 @@ REQUIRED = (
 #: datasets a multibody plan has in addition
 REQUIRED_MULTIBODY = ("joints/q", "joints/v", "joints/a", "zmp/multibody")
 
-_COMPRESSION: dict[str, Any] = {"compression": "gzip", "compression_opts": 4, "shuffle": True}
+# gzip level 1: a third of the size of raw doubles at a fraction of level 4's cost (measured:
+# 17 ms against 28 ms for a 10 s Talos walk); shuffle makes these float series larger, not smaller.
+_COMPRESSION: dict[str, Any] = {"compression": "gzip", "compression_opts": 1}
 
 
 class Dataset:

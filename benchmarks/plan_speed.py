@@ -1,0 +1,97 @@
+"""How fast hwpg plans: samples, wall and CPU time per stage, seconds of motion per second of compute.
+
+    python benchmarks/plan_speed.py            # the Talos listing-1 walk and a 60 s walk
+    python benchmarks/plan_speed.py --repeat 5
+
+Three figures per walk:
+- per stage (median of the repeats), in-process, the robot model already loaded;
+- the whole plan in-process (parse, plan, write the HDF5 file);
+- ``hwpg plan`` of a trivial script from a cold process (imports included).
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from hwpg_cli.io.atomic import atomic_output  # noqa: E402
+from hwpg_cli.io.plan_file import write_plan  # noqa: E402
+from hwpg_cli.language.parser import parse_text  # noqa: E402
+from hwpg_cli.pipeline import PatternGenerator, load_robot  # noqa: E402
+from hwpg_cli.plugins import load_plugins  # noqa: E402
+from hwpg_cli.robot.robot_file import load_robot_spec  # noqa: E402
+
+
+def long_walk(seconds: float = 60.0) -> str:
+    """A straight Talos walk of about ``seconds`` of motion (0.8 s per step)."""
+    n = max(2, int((seconds - 4.8) / 0.8))
+    steps = ["0.0 -0.085 0.0"] + [f"0.2 {0.17 if i % 2 == 0 else -0.17} 0.0" for i in range(n)]
+    steps.append(f"0.0 {0.17 if n % 2 == 0 else -0.17} 0.0")
+    return ":stepseq " + "\n  ".join(steps) + "\n"
+
+
+def bench(name: str, text: str, robot, spec, repeat: int) -> None:
+    walls, cpus, stages = [], [], []
+    rows = 0
+    duration = 0.0
+    with tempfile.TemporaryDirectory() as d:
+        out = Path(d) / "walk.h5"
+        for _ in range(repeat):
+            w0, c0 = time.perf_counter(), time.process_time()
+            state = parse_text(text, name)
+            gen = PatternGenerator(spec, state, robot)
+            result = gen.run()
+            with atomic_output(out) as tmp:
+                write_plan(result, tmp, text, name)
+            walls.append(time.perf_counter() - w0)
+            cpus.append(time.process_time() - c0)
+            stages.append(result.timings)
+            rows, duration = result.time.shape[0], float(result.time[-1])
+    print(f"\n## {name}: {rows} samples, {duration:.2f} s of motion")
+    print(f"{'stage':<28}{'wall [ms]':>10}")
+    for key in stages[0]:
+        if key == "robot":
+            continue
+        print(f"{key:<28}{statistics.median(s[key] for s in stages) * 1e3:>10.1f}")
+    wall, cpu = statistics.median(walls), statistics.median(cpus)
+    print(f"{'whole plan + HDF5 write':<28}{wall * 1e3:>10.1f}   (CPU {cpu * 1e3:.1f} ms)")
+    print(f"=> {duration / wall:.0f} s of motion planned per s of compute (wall), {duration / cpu:.0f} (CPU)")
+
+
+def cold_process() -> float:
+    with tempfile.TemporaryDirectory() as d:
+        script = Path(d) / "trivial.txt"
+        script.write_text(":stepseq 0.0 -0.085 0.0 0.2 0.17 0.0 0.0 -0.17 0.0\n")
+        times = []
+        for _ in range(3):
+            t = time.perf_counter()
+            subprocess.run([sys.executable, "-m", "hwpg_cli", "plan", str(script), "-o", str(Path(d) / "t.h5"), "-q"],
+                           cwd=ROOT, check=True)
+            times.append(time.perf_counter() - t)
+    return min(times)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--repeat", type=int, default=5)
+    args = ap.parse_args()
+    load_plugins()
+    spec = load_robot_spec("talos")
+    t = time.perf_counter()
+    robot = load_robot(spec)
+    print(f"Talos model load: {(time.perf_counter() - t) * 1e3:.0f} ms (once per process)")
+    bench("talos-listing1", (ROOT / "commands/talos-listing1.txt").read_text(), robot, spec, args.repeat)
+    bench("talos-60s", long_walk(60.0), robot, spec, max(1, args.repeat // 2))
+    print(f"\nhwpg plan of a trivial script from a cold process: {cold_process():.2f} s (best of 3)")
+
+
+if __name__ == "__main__":
+    main()
