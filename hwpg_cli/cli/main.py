@@ -23,6 +23,8 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "commands": ("hwpg_cli.cli.commands:commands", "List the command language: every :command and its strategy."),
     "plot": ("hwpg_cli.cli.plot:plot", "Draw the figures of a trajectory file."),
     "simulate": ("hwpg_cli.cli.simulate:simulate", "Replay a trajectory file in pybullet and judge balance."),
+    "validate": ("hwpg_cli.cli.validate:validate", "Check a trajectory file: ZMP, limits, feet, reach, collisions."),
+    "export": ("hwpg_cli.cli.export:export", "Export a trajectory file for robot controllers (hrpsys, CSV)."),
 }
 
 EXIT_CODES_EPILOG = (
