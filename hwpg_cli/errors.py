@@ -54,3 +54,11 @@ class PlanRejected(HwpgError):
     """The plan is physically unacceptable (unreachable pose, limits, infeasible QP): exit 3."""
 
     exit_code = EXIT_REJECTED
+
+
+class BatchFailed(HwpgError):
+    """Some plans of a batch failed; the exit code says the worst kind (1, then 2, then 3)."""
+
+    def __init__(self, message: str, exit_code: int):
+        super().__init__(message)
+        self.exit_code = exit_code

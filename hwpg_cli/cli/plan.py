@@ -1,73 +1,114 @@
-"""``hwpg plan``: command scripts → HDF5 trajectory files."""
+"""``hwpg plan``: command scripts → HDF5 trajectory files, one or many, in parallel."""
 
 from __future__ import annotations
 
+import os
 import time
 from pathlib import Path
 
 import click
 
-from hwpg_cli.errors import OptionError
+from hwpg_cli.errors import BatchFailed, OptionError
 
 PLAN_EPILOG = (
     "\b\nExamples:\n"
     "  hwpg plan commands/talos-listing1.txt -o walk.h5\n"
     "  hwpg plan walk.txt --set stepheight=0.05 --set singlesupporttime=0.9\n"
-    "  hwpg plan a.txt b.txt -o plans/\n"
-    "\b\nExit codes: 0 success, 1 unexpected error, 2 bad input (script, robot file,\n"
-    "option), 3 physically unacceptable plan (unreachable foot, joint limit).\n"
-    "'hwpg commands' lists the command language."
+    "  hwpg plan a.txt b.txt c.txt -o plans/ -j 2 --summary plans/summary.json\n"
+    "  hwpg plan walk.txt --sweep stepheight=0.03:0.09:0.02 --sweep singlesupporttime=0.7,0.8 -o sweep/\n"
+    "\b\nExit codes: 0 success (every job), 1 unexpected error, 2 bad input (script,\n"
+    "robot file, option), 3 physically unacceptable plan (unreachable foot, joint\n"
+    "limit). In a batch: 1 if any job hit an unexpected error, else 2 if any had bad\n"
+    "input, else 3 if any was rejected. 'hwpg commands' lists the command language."
 )
 
 
 @click.command(epilog=PLAN_EPILOG)
 @click.argument("scripts", nargs=-1, required=True, type=click.Path(dir_okay=True, path_type=Path))
 @click.option("-o", "--output", type=click.Path(path_type=Path), default=None,
-              help="Output file (one script) or folder (several). Default: ./<script stem>.h5")
+              help="Output file (one plan) or existing folder (several). Default: ./<script stem>.h5")
 @click.option("-r", "--robot", default="talos", show_default=True,
               help="Robot: a built-in name (talos, hrp2-lipm) or a path to a robot .toml file.")
 @click.option("-s", "--set", "overrides", multiple=True, metavar="NAME=VALUE",
               help="Set a parameter after the script, e.g. --set stepheight=0.05 (repeatable).")
+@click.option("--sweep", "sweeps", multiple=True, metavar="NAME=A:B:STEP|NAME=V1,V2",
+              help="Plan every value (inclusive range or list); several sweeps make every combination. "
+                   "The values go into the file names and the files' parameters.")
+@click.option("-j", "--jobs", type=click.IntRange(min=1), default=None,
+              help="Parallel processes for several plans. Default: the number of cores.")
+@click.option("--fail-fast", is_flag=True, help="Stop at the first failing plan (default: keep going).")
+@click.option("--keep-going", is_flag=True, help="Plan every job even after failures (the default).")
+@click.option("--summary", "summary_path", type=click.Path(path_type=Path), default=None,
+              help="Write a machine-readable summary of the jobs (.json or .csv).")
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing on success.")
 @click.option("--debug", is_flag=True, hidden=True)
-def plan(scripts: tuple[Path, ...], output: Path | None, robot: str, overrides: tuple[str, ...], quiet: bool,
-         debug: bool) -> None:
+def plan(scripts: tuple[Path, ...], output: Path | None, robot: str, overrides: tuple[str, ...],
+         sweeps: tuple[str, ...], jobs: int | None, fail_fast: bool, keep_going: bool, summary_path: Path | None,
+         quiet: bool, debug: bool) -> None:
     """Plan the walk of each command SCRIPT and write its trajectory file (HDF5).
 
     The pipeline is jrl-walkgen's: footsteps, ZMP reference, feet, CoM by
     preview control, whole-body posture (waist bound to the CoM, leg IK, arm
     swing), multibody ZMP, second preview stage, corrected posture.
     """
-    from hwpg_cli.robot.robot_file import load_robot_spec
+    from hwpg_cli.batch import make_jobs
 
-    outputs = output_paths(scripts, output)
-    spec = load_robot_spec(robot)
-    built = None
-    for script, out in zip(scripts, outputs):
-        built = plan_one(script, out, spec, overrides, quiet, built)
-
-
-def output_paths(scripts: tuple[Path, ...], output: Path | None) -> list[Path]:
-    """Where each script's file goes; checked before any work is done."""
+    if fail_fast and keep_going:
+        raise OptionError("--fail-fast and --keep-going exclude each other")
+    if summary_path is not None and summary_path.suffix not in (".json", ".csv"):
+        raise OptionError(f"--summary {summary_path}: expected a .json or .csv file name")
+    many = len(scripts) > 1 or bool(sweeps)
+    if many and output is not None and not output.is_dir():
+        raise OptionError(f"-o {output}: no such folder (expected an existing folder for several plans)")
+    single = output if (not many and output is not None and not output.is_dir()) else None
+    outdir = output if output is not None and output.is_dir() else None
+    job_list = make_jobs(scripts, outdir, single, overrides, sweeps)
     from hwpg_cli.io.atomic import check_output_path
 
-    if output is None:
-        outs = [Path(s.stem + ".h5") for s in scripts]
-    elif len(scripts) > 1 or output.is_dir() or str(output).endswith("/"):
-        if not output.is_dir():
-            raise OptionError(f"-o {output}: no such folder (expected an existing folder for several scripts)")
-        outs = [output / (s.stem + ".h5") for s in scripts]
-    else:
-        outs = [output]
-    if len(set(outs)) != len(outs):
-        raise OptionError("two scripts have the same name stem and would write the same file (use separate runs)")
-    for o in outs:
-        check_output_path(o)
-    return outs
+    for job in job_list:
+        check_output_path(Path(job.output))
+    if summary_path is not None:
+        check_output_path(summary_path)
+    if len(job_list) == 1 and summary_path is None:
+        from hwpg_cli.robot.robot_file import load_robot_spec
+
+        _, line = plan_one(Path(job_list[0].script), Path(job_list[0].output), load_robot_spec(robot),
+                           job_list[0].overrides)
+        if not quiet:
+            click.echo(line)
+        return
+    run_many(job_list, robot, jobs or os.cpu_count() or 1, fail_fast, summary_path, quiet)
 
 
-def plan_one(script: Path, out: Path, spec, overrides: tuple[str, ...], quiet: bool, robot=None):
-    """Parse, plan and write one script; return the robot for reuse."""
+def run_many(job_list, robot: str, workers: int, fail_fast: bool, summary_path: Path | None, quiet: bool) -> None:
+    from hwpg_cli.batch import batch_exit_code, run_batch, summary_table, summary_text
+    from hwpg_cli.io.atomic import atomic_output
+    from hwpg_cli.robot.robot_file import load_robot_spec
+
+    load_robot_spec(robot)  # a bad --robot is one error, not one per job
+
+    def done(r) -> None:
+        if r.exit_code:
+            click.echo(r.message, err=True)
+        elif not quiet:
+            click.echo(r.message)
+
+    results = run_batch(job_list, robot, min(workers, len(job_list)), fail_fast, done)
+    if not quiet:
+        click.echo(summary_table(results))
+    if summary_path is not None:
+        with atomic_output(summary_path) as tmp:
+            tmp.write_text(summary_text(results, summary_path.suffix[1:]))
+    code = batch_exit_code(results, len(job_list))
+    if code:
+        failed = sum(1 for r in results if r.exit_code)
+        skipped = len(job_list) - len(results)
+        extra = f", {skipped} not run (--fail-fast)" if skipped else ""
+        raise BatchFailed(f"{failed} of {len(job_list)} plans failed{extra}", code)
+
+
+def plan_one(script: Path, out: Path, spec, overrides: tuple[str, ...], robot=None):
+    """Parse, plan and write one script; return (PlanResult, summary line)."""
     from hwpg_cli.io.atomic import atomic_output
     from hwpg_cli.io.plan_file import write_plan
     from hwpg_cli.language.parser import parse_override, parse_text, read_script
@@ -84,10 +125,7 @@ def plan_one(script: Path, out: Path, spec, overrides: tuple[str, ...], quiet: b
     result = gen.run()
     with atomic_output(out) as tmp:
         write_plan(result, tmp, text, Path(name).name)
-    elapsed = time.perf_counter() - t0
-    if not quiet:
-        click.echo(summary(out, result, elapsed))
-    return gen.robot
+    return result, summary(out, result, time.perf_counter() - t0)
 
 
 def summary(out: Path, r, elapsed: float) -> str:
