@@ -124,8 +124,8 @@ def relative_steps(state: ScriptState, half_spacing: float) -> list[RelativeStep
                 raise ins.loc.error(":arc before any support foot (expected :supportfoot first)")
             out.extend(arc_steps(*ins.values, previous=out, half_spacing=half_spacing, loc=ins.loc))
         elif ins.kind == "lastsupport":
-            if len(out) < 2:
-                raise ins.loc.error(":lastsupport needs a step before it (expected :supportfoot and :arc first)")
+            if not out:
+                raise ins.loc.error(":lastsupport with no support foot before it (expected :supportfoot first)")
             last_support = -1 if out[-1].y < 0 else 1  # the foot that just landed
             out.append(RelativeStep(0.0, -last_support * 2 * half_spacing, 0.0, ins.loc))
     return out
