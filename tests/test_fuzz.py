@@ -65,7 +65,7 @@ def mutate(data: st.DataObject) -> bytes:
     return " ".join(words).encode("utf-8", errors="surrogatepass")
 
 
-@settings(max_examples=60, deadline=None, derandomize=True,
+@settings(max_examples=120, deadline=None, derandomize=True,
           suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 @given(data=st.data())
 def test_mutated_scripts_fail_cleanly(tmp_path, data):
@@ -97,6 +97,14 @@ def test_degenerate_files(tmp_path, content):
     assert code == 2
     assert len(err.strip().splitlines()) == 1 and err.startswith(f"{script}:")
     assert not (tmp_path / "s.h5").exists()
+
+
+def test_nul_byte_in_a_comment_is_located(tmp_path):
+    # found by the fuzz test: HDF5 cannot store such a script's text, and no editor writes one
+    script = tmp_path / "s.txt"
+    script.write_bytes(b":omega 0.0 # a\x00b\n:stepseq 0.0 -0.085 0.0 0.2 0.17 0.0 0.0 -0.17 0.0\n")
+    code, err = run_main(["plan", str(script), "-o", str(tmp_path / "s.h5")])
+    assert code == 2 and err.strip() == f"{script}:1:15: error: NUL byte (expected a text file)"
 
 
 def test_directory_instead_of_a_script(tmp_path):

@@ -42,7 +42,12 @@ class RawCommand:
 
 
 def decode_script(data: bytes, file: str) -> str:
-    """Decode a script's bytes, locating the first byte that is not UTF-8."""
+    """Decode a script's bytes, locating the first byte that is not UTF-8 text."""
+    nul = data.find(b"\0")
+    if nul >= 0:
+        before = data[:nul]
+        raise ScriptError("NUL byte (expected a text file)", file=file, line=before.count(b"\n") + 1,
+                          col=nul - (before.rfind(b"\n") + 1) + 1)
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as exc:
