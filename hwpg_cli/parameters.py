@@ -69,20 +69,22 @@ def walk_parameters(state: ScriptState) -> WalkParameters:
                         ("doublesupporttime", p.tds)):
         if not _is_multiple(value, T):
             raise state.error(name, f":{name} {value:g} is not a multiple of the sampling period {T:g} s "
-                                    f"(expected a whole number of control periods)")
+                                    f"(expected a whole number of control periods)", because_of="samplingperiod")
     if p.preview_time / T > 20000:
         raise state.error("previewcontroltime", f":previewcontroltime {p.preview_time:g} is "
                                                 f"{p.preview_time / T:.0f} samples (expected at most 20000)")
     for st in state.steps:
         if st.kind == "stepseq" and st.walkmode == 5:
             for i in range(0, len(st.values), 5):
-                for name, value in (("tss", st.values[i + 3]), ("tds", st.values[i + 4])):
+                for j, name in ((3, "tss"), (4, "tds")):
+                    value = st.values[i + j]
                     if not _is_multiple(value, T):
-                        raise st.loc.error(f":stepseq step {i // 5}: {name} {value:g} is not a multiple of the "
-                                           f"sampling period {T:g} s (expected a whole number of periods)")
+                        at = st.arg_locs[i + j] if st.arg_locs else st.loc
+                        raise at.error(f":stepseq step {i // 5}: {name} {value:g} is not a multiple of the "
+                                       f"sampling period {T:g} s (expected a whole number of periods)")
     if p.tss <= 2 * T:
         raise state.error("singlesupporttime", f":singlesupporttime {p.tss:g} is too short for the period "
-                                               f"{T:g} s (expected at least 3 periods)")
+                                               f"{T:g} s (expected at least 3 periods)", because_of="samplingperiod")
     return p
 
 

@@ -25,8 +25,9 @@ PLAN_EPILOG = (
 
 @click.command(epilog=PLAN_EPILOG)
 @click.argument("scripts", nargs=-1, required=True, type=click.Path(dir_okay=True, path_type=Path))
-@click.option("-o", "--output", type=click.Path(path_type=Path), default=None,
-              help="Output file (one plan) or existing folder (several). Default: ./<script stem>.h5")
+@click.option("-o", "--output", default=None,
+              help="Output file, or an existing folder (a path ending in / is always a folder). "
+                   "Default: ./<script stem>.h5")
 @click.option("-r", "--robot", default="talos", show_default=True,
               help="Robot: a built-in name (talos, hrp2-lipm) or a path to a robot .toml file.")
 @click.option("-s", "--set", "overrides", multiple=True, metavar="NAME=VALUE",
@@ -42,7 +43,7 @@ PLAN_EPILOG = (
               help="Write a machine-readable summary of the jobs (.json or .csv).")
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing on success.")
 @click.option("--debug", is_flag=True, hidden=True)
-def plan(scripts: tuple[Path, ...], output: Path | None, robot: str, overrides: tuple[str, ...],
+def plan(scripts: tuple[Path, ...], output: str | None, robot: str, overrides: tuple[str, ...],
          sweeps: tuple[str, ...], jobs: int | None, fail_fast: bool, keep_going: bool, summary_path: Path | None,
          quiet: bool, debug: bool) -> None:
     """Plan the walk of each command SCRIPT and write its trajectory file (HDF5).
@@ -58,10 +59,12 @@ def plan(scripts: tuple[Path, ...], output: Path | None, robot: str, overrides: 
     if summary_path is not None and summary_path.suffix not in (".json", ".csv"):
         raise OptionError(f"--summary {summary_path}: expected a .json or .csv file name")
     many = len(scripts) > 1 or bool(sweeps)
-    if many and output is not None and not output.is_dir():
-        raise OptionError(f"-o {output}: no such folder (expected an existing folder for several plans)")
-    single = output if (not many and output is not None and not output.is_dir()) else None
-    outdir = output if output is not None and output.is_dir() else None
+    folder = output is not None and (output.endswith(os.sep) or Path(output).is_dir())
+    if output is not None and (many or output.endswith(os.sep)) and not Path(output).is_dir():
+        what = "for several plans" if many else "since a path ending in / names a folder"
+        raise OptionError(f"-o {output}: no such folder (expected an existing folder {what})")
+    single = Path(output) if output is not None and not folder else None
+    outdir = Path(output) if folder else None
     job_list = make_jobs(scripts, outdir, single, overrides, sweeps)
     from hwpg_cli.io.atomic import check_output_path
 

@@ -22,10 +22,12 @@ def check_output_path(path: Path) -> None:
     if path.is_dir():
         raise BadInput(f"{path}: is a directory (expected an output file path)")
     parent = path.parent if str(path.parent) else Path(".")
+    if parent.exists() and not parent.is_dir():
+        raise BadInput(f"{path}: {parent} is not a folder (expected the output file's folder)")
     if not parent.is_dir():
-        raise BadInput(f"{path}: the folder {parent} does not exist")
+        raise BadInput(f"{path}: the folder {parent} does not exist (expected an existing folder)")
     if not os.access(parent, os.W_OK | os.X_OK):
-        raise BadInput(f"{path}: the folder {parent} is not writable")
+        raise BadInput(f"{path}: the folder {parent} is not writable (expected a folder you can write to)")
 
 
 @contextlib.contextmanager

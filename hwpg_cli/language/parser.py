@@ -7,6 +7,7 @@ values into the state. Strategies read the state afterwards.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -27,12 +28,15 @@ class StepInstruction:
         values: its converted arguments.
         loc: where it was written.
         walkmode: the walk mode in force when it was written.
+        arg_locs: where each of its values was written.
     """
 
     kind: str
     values: tuple
     loc: Location
     walkmode: int = 0
+    arg_locs: tuple[Location, ...] = ()
+    cmd_loc: Location | None = None
 
 
 @dataclass
@@ -47,6 +51,9 @@ class ScriptState:
         finished: True once ``:finish`` (or a self-finishing ``:stepseq``) ended the walk.
         walk_loc: where the walk was started, for errors about it.
         extra: free room for strategies' own state (keyed by strategy).
+        arg_locs, cmd_loc: while a command applies itself, where each of its arguments
+            and the command itself were written (an ``apply`` that stores many values
+            keeps them for later errors).
     """
 
     file: str
@@ -56,6 +63,7 @@ class ScriptState:
     finished: bool = False
     walk_loc: Location | None = None
     extra: dict[str, Any] = field(default_factory=dict)
+    arg_locs: tuple[Location, ...] = ()
 
     def set(self, name: str, value: Any, loc: Location) -> None:
         self.values[name] = value
@@ -65,11 +73,19 @@ class ScriptState:
         """Where a parameter was set, for cross-parameter errors."""
         return self.origin.get(name, Location(self.file, 0, 0))
 
-    def error(self, name: str, message: str) -> ScriptError:
+    def error(self, name: str, message: str, because_of: str | None = None) -> ScriptError:
+        """A located error about parameter ``name``.
+
+        If ``name`` kept its default, the error is located at ``because_of`` (the
+        parameter whose value made the default wrong), else at the first line.
+        """
         loc = self.origin.get(name)
-        if loc is None:
-            return ScriptError(f"{message} (default value of :{name})", file=self.file, line=0, col=0)
-        return loc.error(message)
+        if loc is not None:
+            return loc.error(message)
+        cause = self.origin.get(because_of) if because_of else None
+        if cause is not None:
+            return cause.error(f"{message} (the default :{name}, with :{because_of} set here)")
+        return Location(self.file, 1, 1).error(f"{message} (default value of :{name})")
 
     def add_step(self, instr: StepInstruction) -> None:
         if self.finished:
@@ -127,10 +143,16 @@ def execute(cmd: RawCommand, state: ScriptState, registry: CommandRegistry = REG
         raise cmd.loc.error(f"unknown command ':{cmd.name}' (expected one of the commands listed by "
                             f"'hwpg commands'){hint}") from None
     values = convert_args(spec, cmd.args, cmd, state)
+    # A value is blamed where it was written, the command where it has no argument.
+    loc = cmd.args[0].loc if cmd.args else cmd.loc
     if spec.apply is None:
-        state.set(spec.name, values[0] if len(values) == 1 else values, cmd.loc)
+        state.set(spec.name, values[0] if len(values) == 1 else values, loc)
     else:
-        spec.apply(state, values, cmd.loc)
+        state.arg_locs, state.cmd_loc = tuple(t.loc for t in cmd.args), cmd.loc
+        try:
+            spec.apply(state, values, loc)
+        finally:
+            state.arg_locs, state.cmd_loc = (), None
 
 
 def convert_args(spec: CommandSpec, args: tuple[Token, ...], cmd: RawCommand, state: ScriptState) -> tuple:
@@ -162,9 +184,9 @@ def parse_override(text: str, index: int, state: ScriptState, registry: CommandR
         raise ScriptError(f"{text!r} (expected name=value, e.g. stepheight=0.05)", file=file, line=index, col=1)
     name, _, rest = text.partition("=")
     name = name.strip().lstrip(":")
-    vals = rest.replace(",", " ").split()
-    col = len(text) - len(rest) + 1
-    toks = tuple(Token(v, Location(file, index, col)) for v in vals)
+    start = len(text) - len(rest)
+    toks = tuple(Token(m.group(), Location(file, index, start + m.start() + 1))
+                 for m in re.finditer(r"[^\s,]+", rest))
     raw = RawCommand(name, Location(file, index, 1), toks, Location(file, index, len(text) + 1))
     try:
         spec = registry.get(name)

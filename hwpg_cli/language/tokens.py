@@ -60,7 +60,10 @@ def decode_script(data: bytes, file: str) -> str:
 
 def tokenize(text: str, file: str) -> list[Token]:
     tokens: list[Token] = []
-    for lineno, line in enumerate(text.splitlines(), start=1):
+    # Lines end at \n only (str.splitlines would also split at form feeds and
+    # U+2028, and the line numbers would no longer be an editor's).
+    for lineno, line in enumerate(text.split("\n"), start=1):
+        line = line.removesuffix("\r")
         code = line.split("#", 1)[0]
         col = 0
         n = len(code)

@@ -61,11 +61,14 @@ class MultibodyRobot:
         import pinocchio as pin
 
         self.spec = spec
-        try:
-            self.urdf_path = model_file(spec.urdf)
-            srdf = model_file(spec.srdf)
-        except ModelFilesNotFound as exc:
-            raise RobotFileError(f"{spec.source}: {exc}") from None
+        for key, rel in (("model.urdf", spec.urdf), ("model.srdf", spec.srdf)):
+            try:
+                model_file(rel)
+            except ModelFilesNotFound as exc:
+                raise RobotFileError(f"{spec.source}: {key}: {exc} (expected a path relative to example-robot-data's "
+                                     "robots/ folder, e.g. talos_data/robots/talos_reduced.urdf)") from None
+        self.urdf_path = model_file(spec.urdf)
+        srdf = model_file(spec.srdf)
         try:
             self.model = pin.buildModelFromUrdf(str(self.urdf_path), pin.JointModelFreeFlyer())
             pin.loadReferenceConfigurations(self.model, str(srdf))
@@ -85,14 +88,15 @@ class MultibodyRobot:
     # -- checks of the robot file against the model -------------------------------------------
     def _joint_id(self, name: str, key: str) -> int:
         if not self.model.existJointName(name):
-            valid = ", ".join(self.model.names[1:])
+            valid = ", ".join(self.model.names[2:])  # not universe, not the free flyer
             raise RobotFileError(f"{self.spec.source}: {key}: no joint {name!r} in {self.spec.urdf} "
                                  f"(expected one of: {valid})")
         return self.model.getJointId(name)
 
     def _frame_id(self, name: str, key: str) -> int:
         if not self.model.existFrame(name):
-            valid = ", ".join(f.name for f in self.model.frames if f.type.name in ("BODY", "FIXED_JOINT", "OP_FRAME"))
+            valid = ", ".join(f.name for f in self.model.frames
+                              if f.type.name in ("BODY", "FIXED_JOINT", "OP_FRAME") and f.name != "universe")
             raise RobotFileError(f"{self.spec.source}: {key}: no frame {name!r} in {self.spec.urdf} "
                                  f"(expected one of: {valid})")
         return self.model.getFrameId(name)
@@ -102,8 +106,10 @@ class MultibodyRobot:
         ids = tuple(self._joint_id(n, f"legs.{side}.joints") for n in ls.joints)
         q_idx = np.array([self.model.joints[j].idx_q for j in ids])
         v_idx = np.array([self.model.joints[j].idx_v for j in ids])
-        if any(self.model.joints[j].nq != 1 for j in ids):
-            raise RobotFileError(f"{self.spec.source}: legs.{side}.joints must be 1-dof joints")
+        bad = [n for n, j in zip(ls.joints, ids) if self.model.joints[j].nq != 1 or j == 1]
+        if bad:
+            raise RobotFileError(f"{self.spec.source}: legs.{side}.joints: {bad[0]!r} is not a 1-dof joint "
+                                 "(expected the leg's revolute joints, hip to ankle)")
         fid = self._frame_id(ls.sole_frame, f"legs.{side}.sole_frame")
         return Leg(side, ls.joints, ids, q_idx, v_idx, fid)
 

@@ -109,7 +109,8 @@ def resolve_robot_path(name_or_path: str) -> Path:
     p = Path(name_or_path)
     if p.suffix == ".toml" or p.parent != Path(".") or p.exists():
         if not p.exists():
-            raise RobotFileError(f"{p}: no such robot file")
+            raise RobotFileError(f"{p}: no such robot file (expected a robot .toml file or one of the built-in "
+                                 f"robots: {', '.join(builtin_robot_names())})")
         if p.is_dir():
             raise RobotFileError(f"{p}: is a directory (expected a robot .toml file)")
         return p
@@ -118,17 +119,23 @@ def resolve_robot_path(name_or_path: str) -> Path:
         if cand.is_file():
             return cand
     raise RobotFileError(
-        f"unknown robot {name_or_path!r} (built-in robots: {', '.join(builtin_robot_names())}; or give a path to a .toml file)"
-    )
+        f"unknown robot {name_or_path!r} (expected a built-in robot: {', '.join(builtin_robot_names())}, "
+        "or the path of a robot .toml file)")
 
 
 def load_robot_spec(name_or_path: str = DEFAULT_ROBOT) -> RobotSpec:
     """Read and check a robot file by built-in name or path."""
     path = resolve_robot_path(name_or_path)
     try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise RobotFileError(f"{path}: cannot read ({exc})") from exc
+        data = path.read_bytes()
+    except OSError as exc:
+        raise RobotFileError(f"{path}: cannot read ({exc.strerror or exc})") from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        before = data[: exc.start]
+        line, col = before.count(b"\n") + 1, exc.start - (before.rfind(b"\n") + 1) + 1
+        raise RobotFileError(f"{path}:{line}:{col}: not UTF-8 text (expected a UTF-8 TOML robot file)") from None
     return parse_robot_spec(text, str(path))
 
 
@@ -137,7 +144,8 @@ def parse_robot_spec(text: str, source: str = "<robot>") -> RobotSpec:
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise RobotFileError(f"{source}: not valid TOML ({exc})") from exc
+        raise RobotFileError(f"{source}: not valid TOML: {exc} (expected a TOML robot file like robots/talos.toml)") \
+            from None
     r = _Reader(data, source)
     name = r.get("name", str)
     model = r.table("model")
@@ -160,7 +168,8 @@ def parse_robot_spec(text: str, source: str = "<robot>") -> RobotSpec:
             t = r.table(f"legs.{side}", legs_t.get(side))
             joints = r.get(f"legs.{side}.joints", list, t)
             if not joints or not all(isinstance(j, str) for j in joints):
-                raise RobotFileError(f"{source}: legs.{side}.joints must be a list of joint names")
+                raise RobotFileError(f"{source}: legs.{side}.joints = {joints!r} (expected a list of joint names, "
+                                     "hip to ankle)")
             legs[side] = LegSpec(joints=tuple(joints), sole_frame=r.get(f"legs.{side}.sole_frame", str, t))
         arm = None
         if "arm_swing" in data:
@@ -188,14 +197,16 @@ class _Reader:
         if value is None:
             value = self.data.get(key) if "." not in key else None
         if not isinstance(value, dict):
-            raise RobotFileError(f"{self.source}: missing table [{key}]")
+            raise RobotFileError(f"{self.source}: missing table [{key}] (expected the tables of robots/talos.toml "
+                                 "or robots/hrp2-lipm.toml)")
         return value
 
     def get(self, key: str, typ: type, table: dict | None = None) -> Any:
         leaf = key.rsplit(".", 1)[-1]
         src = self.data if table is None else table
         if leaf not in src:
-            raise RobotFileError(f"{self.source}: missing key {key}")
+            what = {str: "a string", float: "a number", list: "a list"}.get(typ, typ.__name__)
+            raise RobotFileError(f"{self.source}: missing key {key} (expected {what})")
         v = src[leaf]
         if typ is float and isinstance(v, int) and not isinstance(v, bool):
             v = float(v)

@@ -42,7 +42,7 @@ class RelativeStep:
         yaw: yaw change [deg].
         tss: single-support time of this step's swing [s] (walk mode 5), or None for the default.
         tds: double-support time before it [s] (walk mode 5), or None.
-        loc: where the script wrote it.
+        loc: where the script wrote it; y_loc: where it wrote its y, if apart.
     """
 
     x: float
@@ -51,6 +51,11 @@ class RelativeStep:
     loc: Location
     tss: float | None = None
     tds: float | None = None
+    y_loc: Location | None = None
+
+    @property
+    def where_y(self) -> Location:
+        return self.y_loc or self.loc
 
 
 @dataclass(frozen=True)

@@ -58,13 +58,15 @@ def _stepseq_schema(state: ScriptState) -> tuple[Arg, ...]:
 
 
 def _apply_stepseq(state: ScriptState, values: tuple, loc: Location) -> None:
-    state.add_step(StepInstruction("stepseq", values, loc, state.values.get("walkmode", 0)))
+    state.add_step(StepInstruction("stepseq", values, state.cmd_loc or loc, state.values.get("walkmode", 0),
+                                   state.arg_locs))
     state.finished = True  # jrl-walkgen realizes a :stepseq at once
 
 
 def _apply_step(kind: str):
     def apply(state: ScriptState, values: tuple, loc: Location) -> None:
-        state.add_step(StepInstruction(kind, values, loc, state.values.get("walkmode", 0)))
+        state.add_step(StepInstruction(kind, values, state.cmd_loc or loc, state.values.get("walkmode", 0),
+                                       state.arg_locs))
     return apply
 
 
@@ -78,8 +80,14 @@ REGISTRY.register(CommandSpec(
     name="stepseq", args=_TRIPLET, repeat=True, group_schema=_stepseq_schema, apply=_apply_stepseq,
     help="a whole walk: the first step moves the ZMP onto the first support (sign of y picks it), "
          "each later one is a swing, in the new support's frame"), HANDLER)
+def _apply_supportfoot(state: ScriptState, values: tuple, loc: Location) -> None:
+    if values[0] == 0:
+        raise loc.error(":supportfoot 0 (expected 1 for the left foot or -1 for the right foot)")
+    _apply_step("supportfoot")(state, values, loc)
+
+
 REGISTRY.register(CommandSpec(
-    name="supportfoot", args=(Arg("side", int, minimum=-1, maximum=1),), apply=_apply_step("supportfoot"),
+    name="supportfoot", args=(Arg("side", int, minimum=-1, maximum=1),), apply=_apply_supportfoot,
     help="start a walk on support foot side (1 left, -1 right): the ZMP moves onto it"), HANDLER)
 REGISTRY.register(CommandSpec(
     name="arc", args=(Arg("x", float, "m"), Arg("y", float, "m"), Arg("alpha", float, "deg"),
@@ -113,11 +121,11 @@ def relative_steps(state: ScriptState, half_spacing: float) -> list[RelativeStep
             k = 5 if ins.walkmode == 5 else 3
             for i in range(0, len(ins.values), k):
                 g = ins.values[i:i + k]
-                out.append(RelativeStep(g[0], g[1], g[2], ins.loc, *(g[3:5] if k == 5 else (None, None))))
+                locs = ins.arg_locs[i:i + k] or (ins.loc,) * k
+                out.append(RelativeStep(g[0], g[1], g[2], locs[0], *(g[3:5] if k == 5 else (None, None)),
+                                        y_loc=locs[1]))
         elif ins.kind == "supportfoot":
             side = ins.values[0]
-            if side == 0:
-                raise ins.loc.error(":supportfoot 0 (expected 1 for the left foot or -1 for the right foot)")
             out.append(RelativeStep(0.0, side * half_spacing, 0.0, ins.loc))
         elif ins.kind == "arc":
             if not out:
@@ -128,6 +136,9 @@ def relative_steps(state: ScriptState, half_spacing: float) -> list[RelativeStep
                 raise ins.loc.error(":lastsupport with no support foot before it (expected :supportfoot first)")
             last_support = -1 if out[-1].y < 0 else 1  # the foot that just landed
             out.append(RelativeStep(0.0, -last_support * 2 * half_spacing, 0.0, ins.loc))
+    if len(out) < 2:
+        raise state.steps[0].loc.error("the walk has no swing (expected at least one step after the first, which "
+                                       "only moves the ZMP onto the support foot)")
     return out
 
 
@@ -150,7 +161,7 @@ def build_step_plan(rel: list[RelativeStep], left0: Pose2D, right0: Pose2D, tss:
     """
     first = rel[0]
     if first.y == 0.0:
-        raise first.loc.error("the first step has y = 0 (expected y < 0 to start on the right foot, "
+        raise first.where_y.error("the first step has y = 0 (expected y < 0 to start on the right foot, "
                               "y > 0 to start on the left foot)")
     support_side = RIGHT if first.y < 0 else LEFT
     if len(rel) < 2:
@@ -163,7 +174,7 @@ def build_step_plan(rel: list[RelativeStep], left0: Pose2D, right0: Pose2D, tss:
     for i, st in enumerate(rel[1:]):
         swing = -support_side
         if st.y * swing < 0:
-            raise st.loc.error(
+            raise st.where_y.error(
                 f"step {i + 1} puts the {side_name(swing)} foot on the {side_name(-swing)} side of the "
                 f"{side_name(support_side)} foot (expected y {'>' if swing == LEFT else '<'} 0 for a "
                 f"{side_name(swing)} step: steps alternate feet)")
