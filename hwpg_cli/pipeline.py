@@ -11,7 +11,7 @@ family's registry, so a new one fits without editing this file.
 from __future__ import annotations
 
 import time as _time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -209,19 +209,28 @@ class PatternGenerator:
             planner = STEP_PLANNERS[p.walkmode].from_context(ctx)
             plan = planner.build(ctx)
             timeline = build_timeline(plan, p.period, p.preview_time, p.tds)
+        if plan.com_height is not None:
+            model = CartTable(p.period, plan.com_height, GRAVITY)
+            ctx = self.ctx = replace(ctx, com0=np.array([ctx.com0[0], ctx.com0[1], plan.com_height]))
+        feet_name = getattr(planner, "feet", None) or alg.feet
+        posture_name = getattr(planner, "posture", None) or alg.posture
         rows = timeline.rows
         time = (np.arange(rows) + 1) * p.period
         with self._timed("zmp reference"):
             zmp = self._strategy(ZMP_REFERENCES, alg.zmp_reference).generate(plan, timeline)
         with self._timed("feet"):
-            feet_all = self._strategy(FOOT_TRAJECTORIES, alg.feet).generate(plan, timeline, self.spec.sole)
+            feet_gen = self._strategy(FOOT_TRAJECTORIES, feet_name)
+            feet_all = feet_gen.generate(plan, timeline, self.spec.sole)
             feet = FeetTrajectories(_rows(feet_all.left, rows), _rows(feet_all.right, rows))
         problem = ComProblem(model, timeline, plan, zmp, self.spec.sole, ctx.com0, dict(self.state.values))
         with self._timed("stage 1"):
             com1 = self._strategy(COM_GENERATORS, alg.com_generator).generate(problem)
+        if hasattr(feet_gen, "with_com"):
+            with self._timed("feet"):
+                feet = feet_gen.with_com(feet, com1, timeline)
         com, motion, motion1 = com1, None, None
         if hasattr(self.robot, "model"):
-            realizer = self._strategy(POSTURE_REALIZERS, alg.posture)
+            realizer = self._strategy(POSTURE_REALIZERS, posture_name)
             motion = self._realize(realizer, com1, feet, time, "stage 1")
             if alg.second_stage:
                 motion1 = motion

@@ -18,6 +18,7 @@ BUILTIN = (
     "hwpg_cli.posture.arm_swing",       # :armparameters
     "hwpg_cli.posture.waist_bound",     # posture: waist bound to the CoM, leg IK
     "hwpg_cli.pipeline",                # :samplingperiod, :SetAlgoForZmpTrajectory, :SetZMPFrame
+    "hwpg_cli.com.pbw.strategy",        # CoM: Wieber's QP (PBW), :setpbwconstraint, :setpbwparameters
 )
 
 _loaded = False

@@ -60,6 +60,14 @@ class FeetTrajectories:
 
 
 class FootTrajectoryGenerator(Protocol):
+    """Builds the sole trajectories.
+
+    A generator whose feet depend on the CoM (a passive toe joint turns with the
+    CoM's acceleration) also defines ``with_com(feet, com, timeline) ->
+    FeetTrajectories``: the pipeline calls it after stage 1 and realizes the
+    posture on its result.
+    """
+
     name: str
 
     def generate(self, plan: StepPlan, timeline: Timeline, sole: SoleSpec) -> FeetTrajectories: ...

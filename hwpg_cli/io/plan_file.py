@@ -80,7 +80,7 @@ def plan_datasets(result: PlanResult) -> dict[str, Dataset]:
         ds[f"feet/{side}/contact"] = Dataset(f.contact, "", "")
         for name, (values, units, frame) in f.extra.items():
             ds[f"feet/{side}/{name}"] = Dataset(values, units, frame)
-    for name, (values, units, frame) in com.extra.items():
+    for name, (values, units, frame) in {**result.plan.extra, **com.extra}.items():
         ds[name] = Dataset(values, units, frame)
     table = footstep_table(result)
     units = {"position": ("m", "world"), "yaw": ("rad", "world"), "side": ("", ""), "t_land": ("s", ""),

@@ -13,7 +13,17 @@ from hwpg_cli.steps.footsteps import StepPlan
 
 
 class StepPlanner(Protocol):
+    """Builds the footsteps.
+
+    A planner may also name the foot-trajectory and posture strategies its
+    walks need (class attributes ``feet`` and ``posture``, strategy names or
+    None): they replace the algorithm's for its walks. Stepping over an
+    obstacle needs its own swing splines and upper-body motion.
+    """
+
     name: str
+    feet: str | None
+    posture: str | None
 
     def build(self, ctx: Any) -> StepPlan:
         """Footsteps from the strategy context (script state, parameters, robot)."""

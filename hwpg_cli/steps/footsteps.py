@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from hwpg_cli.language.tokens import Location
 
@@ -94,6 +94,8 @@ class StepPlan:
         zmp_start: where the ZMP reference starts (the world origin, as jrl-walkgen's chain).
         first_support: the foot that supports first (+1 left, −1 right).
         steps: the swings in order.
+        com_height: a CoM height chosen by the planner [m] (None: the script's).
+        extra: planner data to store in the file, dataset path → (array, units, frame).
     """
 
     left0: Pose2D
@@ -101,6 +103,8 @@ class StepPlan:
     zmp_start: Pose2D
     first_support: int
     steps: tuple[Footstep, ...]
+    com_height: float | None = None
+    extra: dict = field(default_factory=dict)
 
     def initial(self, side: int) -> Pose2D:
         return self.left0 if side == LEFT else self.right0

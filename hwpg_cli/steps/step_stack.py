@@ -198,6 +198,8 @@ class StepStack:
     """Relative steps chained from the robot's initial feet (walk modes 0 and 5)."""
 
     name = HANDLER
+    feet = None  # the algorithm's foot trajectories and posture
+    posture = None
 
     @classmethod
     def from_context(cls, ctx) -> StepStack:

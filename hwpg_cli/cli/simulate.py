@@ -1,0 +1,61 @@
+"""``hwpg simulate``: replay a trajectory file in pybullet and judge balance."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from hwpg_cli.simulate.frames import parse_size
+from hwpg_cli.simulate.replay import FEET_MODELS, ReplayOptions
+
+EPILOG = (
+    "\b\nExit codes: 0 the robot stood, 3 it fell (the /simulation group is written\n"
+    "either way), 2 bad input (not a trajectory, a point-mass plan, a bad option).\n"
+    "\b\nFall: the base more than 20 % of its initial height below the plan, or the\n"
+    "trunk tilted more than 30 deg from the planned base orientation.\n"
+    "See docs/simulate.md for the /simulation group."
+)
+
+
+@click.command("simulate", epilog=EPILOG, context_settings={"help_option_names": ["-h", "--help"]})
+@click.argument("trajectory", type=click.Path(path_type=Path))
+@click.option("-o", "--output", type=click.Path(path_type=Path, dir_okay=False),
+              help="Write a copy of TRAJECTORY with the /simulation group here (default: add the group to "
+                   "TRAJECTORY itself, atomically).")
+@click.option("--gui", is_flag=True, help="Open the pybullet window (paced to real time).")
+@click.option("--frames", "frames_dir", type=click.Path(path_type=Path, file_okay=False),
+              help="Render frames headless (TinyRenderer) into this folder as frame_00000.png ...")
+@click.option("--gif", type=click.Path(path_type=Path, dir_okay=False), help="Render an animated GIF headless.")
+@click.option("--every", type=click.IntRange(min=1), default=None,
+              help="Render every k-th plan sample [default: 25 frames per simulated second].")
+@click.option("--size", default="320x240", show_default=True, help="Frame size WIDTHxHEIGHT [px].")
+@click.option("--settle", type=float, default=0.5, show_default=True,
+              help="Time standing at the first configuration before the plan starts [s].")
+@click.option("--friction", type=float, default=1.0, show_default=True, help="Sole-ground friction coefficient.")
+@click.option("--dt", type=float, default=0.001, show_default=True, help="Simulation step [s].")
+@click.option("--kp", type=float, default=0.1, show_default=True,
+              help="Joint motor position gain (pybullet positionGain: fraction of the error removed per step).")
+@click.option("--kd", type=float, default=1.0, show_default=True, help="Joint motor velocity gain (pybullet).")
+@click.option("--solver-iterations", type=click.IntRange(min=1), default=30, show_default=True,
+              help="Iterations of bullet's constraint solver per step.")
+@click.option("--feet", type=click.Choice(FEET_MODELS), default="box", show_default=True,
+              help="Foot collision model: the robot file's sole rectangle (box) or the URDF's meshes.")
+@click.option("-q", "--quiet", is_flag=True, help="Print nothing but errors (the exit code carries the verdict).")
+def simulate(trajectory: Path, output: Path | None, gui: bool, frames_dir: Path | None, gif: Path | None,
+             every: int | None, size: str, settle: float, friction: float, dt: float, kp: float, kd: float,
+             solver_iterations: int, feet: str, quiet: bool) -> None:
+    """Replay TRAJECTORY (written by 'hwpg plan') in pybullet and say whether the robot stands.
+
+    The robot (URDF from example-robot-data, named by the robot file stored in
+    the trajectory) is placed at the first configuration with its soles on the
+    ground, settles, then tracks /joints/q with joint position control at a
+    1 ms step, bounded by the URDF's effort limits. The result table goes to
+    stdout; the measurements go to the /simulation group.
+    """
+    from hwpg_cli.simulate.run import Pictures, simulate_file
+
+    options = ReplayOptions(dt=dt, friction=friction, settle=settle, kp=kp, kd=kd,
+                            solver_iterations=solver_iterations, feet=feet, gui=gui)
+    pictures = Pictures(frames_dir=frames_dir, gif=gif, every=every, size=parse_size(size))
+    simulate_file(trajectory, output, options, pictures, quiet=quiet, echo=click.echo)

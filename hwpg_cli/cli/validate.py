@@ -1,0 +1,62 @@
+"""``hwpg validate``: re-run the plan checks on trajectory files and store the report in them."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from hwpg_cli.errors import PlanRejected
+
+VALIDATE_EPILOG = (
+    "\b\nChecks (docs/validate.md):\n"
+    "  zmp_support       multibody ZMP (point mass: ZMP reference) inside the support polygon\n"
+    "  joint_limits      joint positions within /joints/limits (a joint on its limit passes)\n"
+    "  joint_velocities  joint velocities within the velocity limits\n"
+    "  stance_sliding    a sole in contact stays still\n"
+    "  foot_clearance    no sole corner below the ground\n"
+    "  feet_tracking     forward kinematics of /joints/q puts the soles on /feet\n"
+    "  leg_reach         hip-ankle distance within the leg length\n"
+    "  self_collision    leg collision pairs of the model (SRDF-disabled pairs removed)\n"
+    "\b\nExit codes: 0 checked (even if a check failed, unless --strict), 2 bad file or\n"
+    "option, 3 a check failed with --strict, 1 unexpected error."
+)
+
+
+@click.command(epilog=VALIDATE_EPILOG)
+@click.argument("files", nargs=-1, required=True, type=click.Path(dir_okay=True, path_type=Path))
+@click.option("--strict", is_flag=True, help="Exit 3 if any check fails.")
+@click.option("--no-write", is_flag=True, help="Do not store the report in the file's /validation group.")
+@click.option("--collision-stride", type=click.IntRange(min=1), default=5, show_default=True,
+              help="Check every leg collision pair every K samples (the close pairs at every sample); 1: all.")
+@click.option("--no-collision", is_flag=True, help="Skip the self-collision check (the slowest).")
+@click.option("-v", "--verbose", is_flag=True, help="Also print what each check cost.")
+@click.option("-q", "--quiet", is_flag=True, help="Print only the verdict line.")
+@click.option("--debug", is_flag=True, hidden=True)
+def validate(files: tuple[Path, ...], strict: bool, no_write: bool, collision_stride: int, no_collision: bool,
+             verbose: bool, quiet: bool, debug: bool) -> None:
+    """Check trajectory FILES: ZMP support, joint limits, feet, reach, self-collision.
+
+    Prints a summary per file and (unless --no-write) replaces the file's
+    /validation group with the report, atomically (a copy is written, then
+    renamed onto the file).
+    """
+    from hwpg_cli.validation import Thresholds, validate_file
+
+    thresholds = Thresholds(collision_stride=0 if no_collision else collision_stride)
+    failed = []
+    for path in files:
+        report = validate_file(path, write=not no_write, thresholds=thresholds)
+        lines = report.summary_lines(timings=verbose)
+        prefix = f"{path}: " if len(files) > 1 or quiet else ""
+        click.echo(prefix + lines[0])
+        if not quiet:
+            for line in lines[1:]:
+                click.echo(line)
+            if not no_write:
+                click.echo(f"  report written to {path}:/validation")
+        if not report.passed:
+            failed.append((path, report))
+    if strict and failed:
+        names = "; ".join(f"{p}: {', '.join(c.name for c in r.failed)}" for p, r in failed)
+        raise PlanRejected(f"validation failed (--strict): {names}")

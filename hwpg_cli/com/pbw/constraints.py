@@ -1,0 +1,277 @@
+r"""The support polygons of a walk, sample by sample, as linear inequalities on the ZMP.
+
+In single support the polygon is the support sole's rectangle (robot file
+``[sole]``, in the sole frame) shrunk by the margins and turned with the
+foot's yaw; in double support it is the convex hull of both shrunk soles.
+``:setpbwconstraint XY mx my`` gives the *total* margins: 0.07 keeps the ZMP
+3.5 cm inside the front and the back edges of the sole.
+
+Each polygon is kept three ways:
+
+- its vertices, counter-clockwise (drawn by ``hwpg plot``, stored in ``/pbw/polygons``);
+- its half-planes :math:`n_i \cdot p \le b_i` with unit outward normals;
+- its bounding box, with a flag saying whether the box *is* the polygon (a
+  rectangle of a foot that is not turned, or two such soles side by side).
+
+The hull of two soles with the same yaw is the Minkowski sum of one sole with
+the segment joining them: the sole's own edges plus two edges parallel to
+that segment. In the sole's frame it is the bounding box intersected with one
+slab; with both feet unturned (a straight walk) the QP is separable in x and y
+except for that slab, which is what :mod:`hwpg_cli.com.pbw.solvers` exploits.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from hwpg_cli.errors import PlanRejected
+from hwpg_cli.robot.robot_file import SoleSpec
+from hwpg_cli.steps.footsteps import Pose2D, StepPlan, side_name
+from hwpg_cli.steps.timeline import Timeline
+
+#: normals closer than this (rad) to an axis, or to each other, are the same direction
+ANGLE_TOL = 1e-9
+
+
+@dataclass(frozen=True)
+class Phase:
+    """Where in the walk a polygon applies (for messages and the file).
+
+    Attributes:
+        kind: ``"double"`` or ``"single"``.
+        step: the script's step number of the swing (1 = the first swing; 0 for the
+            initial standing, ``len(steps) + 1`` for the final standing).
+        text: a human description, e.g. ``"single support on the right foot (step 3: the left foot swings)"``.
+    """
+
+    kind: str
+    step: int
+    text: str
+
+
+@dataclass(frozen=True, eq=False)
+class Polygon:
+    """One support polygon.
+
+    Attributes:
+        vertices: (m, 2) counter-clockwise [m], world.
+        normals: (m, 2) unit outward normals of the edges (edge i from vertex i to i+1).
+        offsets: (m,) so that the polygon is ``normals @ p <= offsets``.
+        box: (xmin, xmax, ymin, ymax) bounding box [m].
+        is_box: True when the polygon equals its bounding box.
+        phase: where in the walk it applies.
+    """
+
+    vertices: np.ndarray
+    normals: np.ndarray
+    offsets: np.ndarray
+    box: tuple[float, float, float, float]
+    is_box: bool
+    phase: Phase
+
+    def violation(self, p: np.ndarray) -> np.ndarray:
+        """Largest ``n·p − b`` over the edges for points (k, 2): > 0 outside [m]."""
+        return (np.atleast_2d(p) @ self.normals.T - self.offsets).max(axis=1)
+
+
+@dataclass(frozen=True, eq=False)
+class SupportPolygons:
+    """The polygons of a walk and which one holds at each timeline sample.
+
+    Attributes:
+        polygons: the distinct polygons in the order of the walk.
+        index: (samples,) polygon index of each timeline sample (sample k is at
+            time (k+1)·T, like output row k).
+        period: the control period T [s].
+    """
+
+    polygons: tuple[Polygon, ...]
+    index: np.ndarray
+    period: float
+
+    def extended(self, samples: int) -> np.ndarray:
+        """Polygon index for ``samples`` samples: past the timeline the last polygon holds."""
+        idx = self.index
+        if samples <= idx.shape[0]:
+            return idx[:samples]
+        return np.concatenate((idx, np.full(samples - idx.shape[0], idx[-1])))
+
+    def boxes(self, samples: int) -> np.ndarray:
+        """(samples, 4) bounding boxes xmin, xmax, ymin, ymax per sample."""
+        table = np.array([p.box for p in self.polygons])
+        return table[self.extended(samples)]
+
+    @property
+    def all_boxes(self) -> bool:
+        return all(p.is_box for p in self.polygons)
+
+    def violation(self, zmp: np.ndarray, start: int = 0) -> np.ndarray:
+        """Per sample, how far (m) the ZMP (k, 2) of samples start, start+1, … is outside its polygon."""
+        k = zmp.shape[0]
+        idx = self.extended(start + k)[start:]
+        out = np.empty(k)
+        for i, poly in enumerate(self.polygons):
+            sel = idx == i
+            if sel.any():
+                out[sel] = poly.violation(zmp[sel])
+        return out
+
+    def directions(self) -> np.ndarray:
+        """The distinct edge directions that are not axes, as unit normals (d, 2), angle in (0, π)."""
+        found: list[float] = []
+        for poly in self.polygons:
+            if poly.is_box:
+                continue
+            for n in poly.normals:
+                a = _canonical_angle(n)
+                if _is_axis(a):
+                    continue
+                if not any(abs(a - b) < ANGLE_TOL for b in found):
+                    found.append(a)
+        found.sort()
+        return np.array([[math.cos(a), math.sin(a)] for a in found]).reshape(-1, 2)
+
+    def direction_bounds(self, dirs: np.ndarray) -> np.ndarray:
+        """(polygons, d, 2) lower/upper bounds of ``dir·p`` per polygon (±inf where the polygon has no such edge)."""
+        out = np.empty((len(self.polygons), dirs.shape[0], 2))
+        out[:, :, 0], out[:, :, 1] = -np.inf, np.inf
+        angles = [_canonical_angle(d) for d in dirs]
+        for i, poly in enumerate(self.polygons):
+            for n, b in zip(poly.normals, poly.offsets):
+                a = _canonical_angle(n)
+                if _is_axis(a):
+                    continue
+                j = next(j for j, c in enumerate(angles) if abs(a - c) < ANGLE_TOL)
+                if float(n @ dirs[j]) > 0:  # n = +dir: dir·p <= b
+                    out[i, j, 1] = min(out[i, j, 1], b)
+                else:  # n = -dir: dir·p >= -b
+                    out[i, j, 0] = max(out[i, j, 0], -b)
+        return out
+
+    def vertex_table(self) -> tuple[np.ndarray, np.ndarray]:
+        """(P, 8, 2) vertices padded with NaN, and (P,) vertex counts."""
+        m = max(8, max(p.vertices.shape[0] for p in self.polygons))
+        out = np.full((len(self.polygons), m, 2), np.nan)
+        counts = np.zeros(len(self.polygons), dtype=np.int32)
+        for i, p in enumerate(self.polygons):
+            out[i, : p.vertices.shape[0]] = p.vertices
+            counts[i] = p.vertices.shape[0]
+        return out, counts
+
+
+def _canonical_angle(n: np.ndarray) -> float:
+    """Angle of the line with normal n, in [0, π)."""
+    a = math.atan2(float(n[1]), float(n[0])) % math.pi
+    return 0.0 if math.pi - a < ANGLE_TOL else a
+
+
+def _is_axis(a: float) -> bool:
+    return a < ANGLE_TOL or abs(a - math.pi / 2) < ANGLE_TOL
+
+
+def shrunk_sole(sole: SoleSpec, mx: float, my: float) -> tuple[float, float, float, float]:
+    """The sole rectangle less the total margins (mx/2 at the front and at the back, my/2 at each side)."""
+    return sole.xmin + mx / 2, sole.xmax - mx / 2, sole.ymin + my / 2, sole.ymax - my / 2
+
+
+def sole_corners(pose: Pose2D, rect: tuple[float, float, float, float]) -> np.ndarray:
+    """(4, 2) corners of a sole rectangle placed at ``pose``, counter-clockwise."""
+    x0, x1, y0, y1 = rect
+    local = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
+    c, s = math.cos(pose.yaw), math.sin(pose.yaw)
+    R = np.array([[c, -s], [s, c]])
+    return local @ R.T + np.array([pose.x, pose.y])
+
+
+def convex_hull(points: np.ndarray) -> np.ndarray:
+    """Counter-clockwise convex hull (Andrew's monotone chain), collinear points dropped."""
+    pts = sorted(map(tuple, np.round(points, 15)))
+    pts = list(dict.fromkeys(pts))
+    if len(pts) <= 2:
+        return np.array(pts)
+
+    def cross(o, a, b):
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+    lower: list = []
+    for p in pts:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 1e-15:
+            lower.pop()
+        lower.append(p)
+    upper: list = []
+    for p in reversed(pts):
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 1e-15:
+            upper.pop()
+        upper.append(p)
+    return np.array(lower[:-1] + upper[:-1])
+
+
+def make_polygon(vertices: np.ndarray, phase: Phase) -> Polygon:
+    v = np.asarray(vertices, dtype=float)
+    e = np.roll(v, -1, axis=0) - v
+    length = np.hypot(e[:, 0], e[:, 1])
+    normals = np.column_stack((e[:, 1], -e[:, 0])) / length[:, None]
+    # Snap normals within 1e-13 of an axis to the exact axis (rounding noise of a zero yaw).
+    near_axis = (np.abs(normals) < 1e-13).any(axis=1)
+    normals[near_axis] = np.round(normals[near_axis])
+    offsets = np.einsum("ij,ij->i", normals, v)
+    box = (float(v[:, 0].min()), float(v[:, 0].max()), float(v[:, 1].min()), float(v[:, 1].max()))
+    is_box = bool(np.all((normals == 0.0).any(axis=1)))
+    if is_box:  # offsets exactly the box (no rounding between the two descriptions)
+        for i, n in enumerate(normals):
+            offsets[i] = {(1.0, 0.0): box[1], (-1.0, 0.0): -box[0], (0.0, 1.0): box[3],
+                          (0.0, -1.0): -box[2]}[(float(n[0]), float(n[1]))]
+    return Polygon(v, normals, offsets, box, is_box, phase)
+
+
+def support_polygons(plan: StepPlan, timeline: Timeline, sole: SoleSpec, margins: tuple[float, float]
+                     ) -> SupportPolygons:
+    """The polygon of every timeline sample of ``plan``.
+
+    Raises:
+        PlanRejected: the margins leave no room on the sole (exit 3), with the time
+            and the step of the first sample concerned.
+    """
+    mx, my = margins
+    rect = shrunk_sole(sole, mx, my)
+    T = timeline.period
+    if rect[1] - rect[0] <= 0.0 or rect[3] - rect[2] <= 0.0:
+        what = []
+        if rect[1] - rect[0] <= 0.0:
+            what.append(f"the x margins {mx:g} m take the whole sole length {sole.xmax - sole.xmin:g} m")
+        if rect[3] - rect[2] <= 0.0:
+            what.append(f"the y margins {my:g} m take the whole sole width {sole.ymax - sole.ymin:g} m")
+        raise PlanRejected(f"PBW: no support polygon at t = {T:.3f} s (step 0, initial double support): "
+                           f"{' and '.join(what)} (lower :setpbwconstraint XY)")
+
+    def double(a: Pose2D, b: Pose2D, phase: Phase) -> Polygon:
+        return make_polygon(convex_hull(np.vstack((sole_corners(a, rect), sole_corners(b, rect)))), phase)
+
+    def single(a: Pose2D, phase: Phase) -> Polygon:
+        return make_polygon(sole_corners(a, rect), phase)
+
+    polys: list[Polygon] = []
+    index = np.empty(timeline.total, dtype=np.int32)
+    steps, swings = plan.steps, timeline.swings
+    first = swings[0].ds if swings else timeline.end_move
+    polys.append(double(plan.left0, plan.right0, Phase("double", 0, "initial double support (step 0)")))
+    index[:first] = 0
+    for st, ph in zip(steps, swings):
+        n = st.index + 1
+        swing, support = side_name(st.side), side_name(-st.side)
+        if ph.n_ds:
+            polys.append(double(st.support, st.start, Phase(
+                "double", n, f"double support before step {n} (the {swing} foot's swing)")))
+            index[ph.ds:ph.ss] = len(polys) - 1
+        polys.append(single(st.support, Phase(
+            "single", n, f"single support on the {support} foot (step {n}: the {swing} foot swings)")))
+        index[ph.ss:ph.end] = len(polys) - 1
+    last = steps[-1]
+    end = swings[-1].end
+    polys.append(double(last.support, last.target, Phase(
+        "double", len(steps) + 1, f"final double support (after step {len(steps)})")))
+    index[end:] = len(polys) - 1
+    return SupportPolygons(tuple(polys), index, T)

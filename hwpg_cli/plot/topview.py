@@ -1,0 +1,101 @@
+"""Figure 2, the top view: footprints, double-support polygons, ZMP and CoM paths."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hwpg_cli.plot.style import COLORS, legend, suptitle
+
+
+def sole_corners(position: np.ndarray, yaw: float, sole: tuple[float, float, float, float]) -> np.ndarray:
+    """The four corners (4, 2) of a sole rectangle placed at ``position`` with ``yaw`` [m]."""
+    xmin, xmax, ymin, ymax = sole
+    local = np.array([[xmin, ymin], [xmax, ymin], [xmax, ymax], [xmin, ymax]])
+    c, s = np.cos(yaw), np.sin(yaw)
+    R = np.array([[c, -s], [s, c]])
+    return local @ R.T + np.asarray(position)[:2]
+
+
+def convex_hull(points: np.ndarray) -> np.ndarray:
+    """Convex hull (counter-clockwise) of 2-D points, by Andrew's monotone chain."""
+    pts = sorted(map(tuple, np.asarray(points, float)))
+    if len(pts) <= 2:
+        return np.array(pts)
+
+    def cross(o, a, b):
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+    lower, upper = [], []
+    for p in pts:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
+            lower.pop()
+        lower.append(p)
+    for p in reversed(pts):
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
+            upper.pop()
+        upper.append(p)
+    return np.array(lower[:-1] + upper[:-1])
+
+
+def double_support_pairs(fs) -> list[tuple[int, int]]:
+    """Pairs (left step, right step) of footsteps that stand at the same time."""
+    pairs = []
+    for i in np.flatnonzero(fs.side > 0):
+        for j in np.flatnonzero(fs.side < 0):
+            a = max(fs.t_land[i], fs.t_land[j])
+            b = min(fs.t_liftoff[i], fs.t_liftoff[j])
+            if np.isfinite(a) and np.isfinite(b) and b - a > 1e-9:
+                pairs.append((int(i), int(j)))
+    return pairs
+
+
+def draw_top_view(fig, data, ax=None, numbers: bool = True) -> list[str]:
+    """Footprints (numbered in order), double-support polygons, ZMP reference, multibody ZMP, CoM."""
+    from matplotlib.colors import to_rgba
+    from matplotlib.patches import Polygon
+
+    notes = []
+    own = ax is None
+    if own:
+        ax = fig.subplots(1, 1)
+    fs = data.footsteps
+    if fs.sole is None:
+        notes.append("no sole rectangle in /footsteps (footprints drawn as points)")
+    labelled = set()
+    if fs.sole is not None:
+        for n, (i, j) in enumerate(double_support_pairs(fs)):
+            hull = convex_hull(np.vstack([sole_corners(fs.position[i], fs.yaw[i], fs.sole),
+                                          sole_corners(fs.position[j], fs.yaw[j], fs.sole)]))
+            ax.add_patch(Polygon(hull, closed=True, facecolor=(0.5, 0.5, 0.5, 0.07), edgecolor=(0.3, 0.3, 0.3, 0.7),
+                                 lw=0.8, ls="--", label="double-support polygon" if n == 0 else None, zorder=1))
+        for k in range(fs.position.shape[0]):
+            side = "left" if fs.side[k] > 0 else "right"
+            corners = sole_corners(fs.position[k], fs.yaw[k], fs.sole)
+            ax.add_patch(Polygon(corners, closed=True, facecolor=to_rgba(COLORS[side], 0.10),
+                                 edgecolor=COLORS[side], lw=1.4,
+                                 label=f"{side} footprint" if side not in labelled else None, zorder=2))
+            labelled.add(side)
+            if numbers:  # in the heel half, clear of the ZMP that sits near the sole frame
+                heel = 0.5 * (corners[0] + corners[3]) * 0.7 + corners.mean(axis=0) * 0.3
+                ax.annotate(str(k + 1), heel, ha="center", va="center", fontsize="small", color=COLORS[side],
+                            fontweight="bold", zorder=6)
+    else:
+        for side, code in (("left", 1), ("right", -1)):
+            m = fs.side == code
+            ax.plot(fs.position[m, 0], fs.position[m, 1], "s", color=COLORS[side], label=f"{side} footstep")
+    ax.plot(data.zmp_ref[:, 0], data.zmp_ref[:, 1], color=COLORS["zmp_ref"], lw=1.6, label="ZMP reference", zorder=3)
+    if data.zmp_mb is not None:
+        ax.plot(data.zmp_mb[:, 0], data.zmp_mb[:, 1], color=COLORS["zmp_mb"], lw=0.9, label="multibody ZMP",
+                zorder=4)
+    elif own:
+        notes.append("no multibody ZMP (point-mass plan)" if not data.multibody else "no /zmp/multibody")
+    ax.plot(data.com[:, 0], data.com[:, 1], color=COLORS["com"], lw=1.8, label="CoM", zorder=5)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.autoscale_view()
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    if own:
+        ax.set_title("top view (footprints numbered in order; world frame)")
+        legend(ax, loc="best")
+        suptitle(fig, data, "footprints, support polygons, ZMP and CoM")
+    return notes

@@ -1,0 +1,85 @@
+"""The steps of ``hwpg simulate``, in order, independent of click."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from hwpg_cli.errors import OptionError, PlanRejected
+from hwpg_cli.io.atomic import check_output_path
+from hwpg_cli.simulate.frames import FrameRecorder, default_every, follow_in_gui
+from hwpg_cli.simulate.plan_input import load_plan
+from hwpg_cli.simulate.progress import ProgressBar
+from hwpg_cli.simulate.replay import ReplayOptions, replay
+from hwpg_cli.simulate.report import format_table
+from hwpg_cli.simulate.result_file import simulation_attrs, simulation_datasets, write_simulation
+from hwpg_cli.simulate.verdict import Verdict, judge
+
+
+@dataclass(frozen=True)
+class Pictures:
+    """Where rendered frames go (``None``: nowhere)."""
+
+    frames_dir: Path | None = None
+    gif: Path | None = None
+    every: int | None = None
+    size: tuple[int, int] = (320, 240)
+
+    @property
+    def wanted(self) -> bool:
+        return self.frames_dir is not None or self.gif is not None
+
+
+def simulate_file(path: Path, output: Path | None, options: ReplayOptions, pictures: Pictures,
+                  quiet: bool = False, echo=print) -> Verdict:
+    """Replay ``path``, write ``/simulation`` into ``output`` (default: ``path``), print the table.
+
+    Raises:
+        TrajectoryFileError, BadInput: (exit 2) unreadable file, point-mass plan, bad option.
+        PlanRejected: (exit 3) the robot fell; raised after the group is written.
+    """
+    plan = load_plan(path)
+    options.check(plan.control_period)
+    out = Path(output) if output is not None else Path(path)
+    check_output_path(out)
+    if pictures.gif is not None:
+        check_output_path(pictures.gif)
+    if pictures.frames_dir is not None:
+        if pictures.frames_dir.exists() and not pictures.frames_dir.is_dir():
+            raise OptionError(f"--frames {pictures.frames_dir}: exists and is not a folder")
+        pictures.frames_dir.mkdir(parents=True, exist_ok=True)
+
+    hooks = []
+    recorder = None
+    if pictures.wanted:
+        every = pictures.every or default_every(plan.control_period)
+        recorder = FrameRecorder(every, pictures.size, pictures.frames_dir, pictures.gif, plan.control_period)
+        hooks.append(recorder)
+    if options.gui:
+        hooks.append(follow_in_gui)
+
+    def on_sample(k, world, rec):
+        for hook in hooks:
+            hook(k, world, rec)
+
+    bar = ProgressBar.for_terminal(f"simulate {Path(path).name}", float(plan.time[-1] - plan.time[0]), quiet)
+    try:
+        rec = replay(plan, options, on_sample if hooks else None, bar)
+    finally:
+        bar.close()
+    verdict, series = judge(plan, rec)
+    write_simulation(Path(path), out, simulation_datasets(plan, rec, series),
+                     simulation_attrs(plan, rec, verdict, options))
+    written = f"{out}:/simulation"
+    if recorder is not None:
+        recorder.finish()
+        if pictures.frames_dir is not None:
+            written += f", {recorder.count} frames in {pictures.frames_dir}/"
+        if pictures.gif is not None:
+            written += f", {pictures.gif}"
+    if not quiet:
+        echo(format_table(plan, rec, verdict, options, written))
+    if verdict.fell:
+        raise PlanRejected(f"{Path(path).name}: the robot fell at t = {verdict.fell_at:.2f} s "
+                           f"({verdict.fall_reason}); results in {written}")
+    return verdict

@@ -1,0 +1,190 @@
+"""Self-collision of the legs: pinocchio + coal (hpp-fcl) on the model's collision geometry.
+
+The pairs are every pair of collision geometries with at least one on a leg
+(a body below a leg joint), minus the pairs the SRDF disables. Each collision
+mesh is replaced by its convex hull: GJK on hulls costs about 0.7 µs a pair
+against 230 µs for the meshes, and a hull contains its mesh, so a hull distance
+is a lower bound of the mesh distance (equal for the convex parts that come
+close on Talos: thighs, knees, ankles).
+
+Two passes keep the cost down: every pair every ``collision_stride`` samples,
+then, at every sample, only the pairs that came within ``collision_band`` at a
+strided sample. With the default stride 5, a pair left out is farther than the
+band at samples at most two periods away from any sample; on Talos walks a pair
+distance changes by at most 8 mm a period, so the band (5 cm, widened to the
+largest change seen between strided samples) is safe.
+"""
+
+from __future__ import annotations
+
+import time as _time
+from pathlib import Path
+
+import numpy as np
+
+from hwpg_cli.robot.robot_file import SIDES
+from hwpg_cli.validation.base import register_check
+from hwpg_cli.validation.context import CheckContext, ModelUnavailable
+from hwpg_cli.validation.report import CheckResult
+
+NAME, TITLE = "self_collision", "no self-collision of the legs"
+
+
+class CollisionModel:
+    """The legs' collision pairs of a model, with convex-hull geometry.
+
+    Attributes:
+        geom_model: pinocchio GeometryModel holding only the leg pairs.
+        pair_names: ``(first, second)`` geometry names per pair.
+        load_seconds: cost of loading the meshes and building the hulls [s].
+    """
+
+    def __init__(self, model, urdf: Path, srdf: Path | None, package_dirs: list[str], leg_joint_ids: set[int]):
+        import pinocchio as pin
+
+        t0 = _time.perf_counter()
+        gm = pin.buildGeomFromUrdf(model, str(urdf), pin.GeometryType.COLLISION, package_dirs=package_dirs)
+        for g in gm.geometryObjects:
+            geom = g.geometry
+            if hasattr(geom, "buildConvexRepresentation"):  # a BVH mesh → its convex hull
+                geom.buildConvexRepresentation(False)
+                g.geometry = geom.convex
+        gm.addAllCollisionPairs()
+        if srdf is not None:
+            pin.removeCollisionPairs(model, gm, str(srdf))
+        on_leg = [_below(model, g.parentJoint, leg_joint_ids) for g in gm.geometryObjects]
+        # copy the indices: the pair objects die with removeAllCollisionPairs
+        keep = [(int(cp.first), int(cp.second)) for cp in gm.collisionPairs if on_leg[cp.first] or on_leg[cp.second]]
+        gm.removeAllCollisionPairs()
+        for a, b in keep:
+            gm.addCollisionPair(pin.CollisionPair(a, b))
+        self.geom_model = gm
+        self.n_geometries = len(gm.geometryObjects)
+        self.n_leg_geometries = sum(on_leg)
+        self.pair_names = [(gm.geometryObjects[a].name, gm.geometryObjects[b].name) for a, b in keep]
+        assert all((int(cp.first), int(cp.second)) == ab for cp, ab in zip(gm.collisionPairs, keep))
+        self.load_seconds = _time.perf_counter() - t0
+
+    def distances(self, model, q: np.ndarray, stride: int, band: float) -> tuple[np.ndarray, np.ndarray, dict]:
+        """Per-sample smallest pair distance [m] and the pair index achieving it.
+
+        Returns:
+            (N,) distances, (N,) pair indices, and cost figures (seconds, pairs refined).
+        """
+        import pinocchio as pin
+
+        gm = self.geom_model
+        npairs = len(self.pair_names)
+        n = q.shape[0]
+        data, gd = model.createData(), pin.GeometryData(gm)
+        results = gd.distanceResults
+        stride = max(1, int(stride))
+        strided = np.unique(np.r_[np.arange(0, n, stride), n - 1]) if n else np.zeros(0, int)
+        t0 = _time.perf_counter()
+        D = np.empty((strided.shape[0], npairs))
+        for row, k in enumerate(strided):
+            pin.computeDistances(model, data, gm, gd, q[k])
+            D[row] = [r.min_distance for r in results]
+        t1 = _time.perf_counter()
+        best = np.full(n, np.inf)
+        which = np.zeros(n, dtype=int)
+        best[strided] = D.min(axis=1)
+        which[strided] = D.argmin(axis=1)
+        refined: list[int] = []
+        if stride > 1 and n > 1:
+            jump = np.abs(np.diff(D, axis=0)).max() if D.shape[0] > 1 else 0.0
+            band = max(band, float(jump))
+            refined = [int(i) for i in np.flatnonzero(D.min(axis=0) < band)]
+            if refined:
+                keep = set(refined)
+                for i in range(npairs):
+                    if i not in keep:
+                        gd.deactivateCollisionPair(i)
+                rest = np.setdiff1d(np.arange(n), strided)
+                for k in rest:
+                    i = pin.computeDistances(model, data, gm, gd, q[k])
+                    best[k], which[k] = results[i].min_distance, i
+            else:  # every pair stays farther than the band: the strided samples tell the minimum
+                rest = np.setdiff1d(np.arange(n), strided)
+                best[rest] = np.nan
+        t2 = _time.perf_counter()
+        cost = {"pass1_seconds": t1 - t0, "pass1_samples": int(strided.shape[0]), "pass2_seconds": t2 - t1,
+                "pairs_refined": len(refined), "band": band}
+        return best, which, cost
+
+
+def _below(model, joint: int, joints: set[int]) -> bool:
+    while joint > 0:
+        if joint in joints:
+            return True
+        joint = model.parents[joint]
+    return False
+
+
+def collision_model(robot) -> CollisionModel:
+    """The (cached) collision model of ``robot``'s legs, or raise :class:`ModelUnavailable`."""
+    from hwpg_cli.robot.model_files import ModelFilesNotFound, example_robot_data_dir, model_file
+
+    try:
+        srdf = model_file(robot.spec.srdf) if robot.spec.srdf else None
+        robots_dir = example_robot_data_dir()
+    except ModelFilesNotFound as exc:
+        raise ModelUnavailable(f"no collision model ({exc})") from None
+    # URDFs say package://example-robot-data/robots/...: the package folder is share/.
+    dirs = [str(robots_dir.parent.parent), str(robots_dir.parent), str(Path(robot.urdf_path).parent)]
+    legs = {jid for s in SIDES for jid in robot.legs[s].joint_ids}
+    key = (str(robot.urdf_path), str(srdf), tuple(sorted(legs)))
+    return _build(key, robot.model, Path(robot.urdf_path), srdf, dirs, legs)
+
+
+_CACHE: dict[tuple, CollisionModel] = {}
+
+
+def _build(key, model, urdf, srdf, dirs, legs) -> CollisionModel:
+    if key not in _CACHE:
+        try:
+            _CACHE[key] = CollisionModel(model, urdf, srdf, dirs, legs)
+        except (ValueError, RuntimeError, OSError) as exc:
+            first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            raise ModelUnavailable(f"cannot load the collision geometry ({first})") from None
+    return _CACHE[key]
+
+
+@register_check(NAME, TITLE, needs_model=True)
+def check_self_collision(ctx: CheckContext) -> CheckResult:
+    if not ctx.multibody:
+        return CheckResult.skipped(NAME, TITLE, "point-mass plan: no collision geometry")
+    if ctx.thresholds.collision_stride <= 0:
+        return CheckResult.skipped(NAME, TITLE, "disabled (--no-collision)")
+    try:
+        robot = ctx.robot()
+        loaded = len(_CACHE)
+        cm = collision_model(robot)
+        if len(_CACHE) > loaded:  # loaded now, not by an earlier validation in this process
+            ctx.shared_costs["collision meshes → convex hulls"] = cm.load_seconds
+    except ModelUnavailable as exc:
+        return CheckResult.skipped(NAME, TITLE, str(exc))
+    if not cm.pair_names:
+        return CheckResult.skipped(NAME, TITLE, "the model ships no collision geometry on the legs")
+    q = np.asarray(ctx["joints/q"], dtype=float)
+    best, which, cost = cm.distances(robot.model, q, ctx.thresholds.collision_stride, ctx.thresholds.collision_band)
+    finite = np.where(np.isnan(best), np.inf, best)
+    k = int(np.argmin(finite))
+    worst = float(finite[k])
+    a, b = cm.pair_names[int(which[k])]
+    thr = ctx.thresholds.collision_distance
+    hit = finite <= thr
+    closest = f"closest {a} – {b} {worst * 1e3:.1f} mm" if worst > 0 else \
+        f"deepest {a} – {b}, {-worst * 1e3:.1f} mm into each other,"
+    msg = (f"{closest} at t = {ctx.at(k):.3f} s (> {thr * 1e3:g} mm; "
+           f"{len(cm.pair_names)} pairs, convex hulls")
+    msg += (", every sample)" if ctx.thresholds.collision_stride == 1 else
+            f", all every {ctx.thresholds.collision_stride} samples, {cost['pairs_refined']} close ones every sample)")
+    if hit.any():
+        pairs = sorted({cm.pair_names[int(i)] for i in which[hit]})
+        msg = (f"{', '.join(f'{x} – {y}' for x, y in pairs[:3])}{' …' if len(pairs) > 3 else ''} in collision "
+               f"at {int(hit.sum())} samples from t = {ctx.at(int(np.argmax(hit))):.3f} s; " + msg)
+    return CheckResult.measured(NAME, TITLE, value=worst, units="m", comparison=">", threshold=thr,
+                                time=ctx.at(k), message=msg, series=best,
+                                quantity="smallest distance between two collision hulls of a leg pair (< 0: "
+                                         "penetration; NaN: not computed at this sample)")

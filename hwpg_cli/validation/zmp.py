@@ -1,0 +1,99 @@
+"""The ZMP inside the support polygon (the convex hull of the soles in contact)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hwpg_cli.robot.robot_file import SIDES
+from hwpg_cli.validation.base import register_check
+from hwpg_cli.validation.context import CheckContext
+from hwpg_cli.validation.geometry import convex_hull, signed_distance
+from hwpg_cli.validation.report import CheckResult
+
+NAME, TITLE = "zmp_support", "ZMP inside the support polygon"
+#: samples after a lift-off during which jrl-walkgen's smoothed ZMP reference may still
+#: lie under the lifted foot with a 20 ms double support (docs/differences.md)
+LIFTOFF_LAG_SAMPLES = 3
+
+
+def zmp_source(ctx: CheckContext) -> str:
+    """The ZMP that is checked: the multibody one when the file has it, else the reference."""
+    return "zmp/multibody" if ctx.has("zmp/multibody") else "zmp/reference"
+
+
+def support_margins(ctx: CheckContext, zmps: list[np.ndarray]) -> list[np.ndarray]:
+    """(N,) signed distance [m] of each (N, 2) ZMP to the support polygon (> 0 inside, NaN: no support).
+
+    The polygon is the convex hull of the sole rectangles (``/footsteps`` attributes) of
+    the feet in contact, placed by ``/feet``; it is built once per support phase.
+    """
+    corners = np.concatenate([ctx.foot_corners(s)[:, :, :2] for s in SIDES], axis=1)  # (N, 8, 2)
+    contact = np.stack([ctx.foot(s).contact for s in SIDES], axis=1)  # (N, 2)
+    out = [np.full(ctx.n, np.nan) for _ in zmps]
+    # a new polygon wherever the contacts or a corner in contact change
+    mask = np.repeat(contact, 4, axis=1)  # (N, 8)
+    key = np.where(mask[..., None], corners, np.nan)
+    change = np.ones(ctx.n, dtype=bool)
+    if ctx.n > 1:
+        diff = ~np.all((key[1:] == key[:-1]) | (np.isnan(key[1:]) & np.isnan(key[:-1])), axis=(1, 2))
+        change[1:] = diff
+    starts = np.flatnonzero(change)
+    ends = np.append(starts[1:], ctx.n)
+    for a, b in zip(starts, ends):
+        pts = corners[a][mask[a]]
+        if pts.shape[0] == 0:
+            continue
+        hull = convex_hull(pts)
+        for z, o in zip(zmps, out):
+            o[a:b] = signed_distance(hull, z[a:b])
+    return out
+
+
+def samples_after_liftoff(ctx: CheckContext, lag: int = LIFTOFF_LAG_SAMPLES) -> np.ndarray:
+    """(N,) bool: the sample is one of the first ``lag`` samples after a foot left the ground."""
+    out = np.zeros(ctx.n, dtype=bool)
+    for s in SIDES:
+        c = ctx.foot(s).contact.astype(int)
+        lifts = np.flatnonzero(np.diff(c) < 0) + 1  # first sample out of contact
+        for k in lifts:
+            out[k:k + lag] = True
+    return out
+
+
+@register_check(NAME, TITLE)
+def check_zmp_support(ctx: CheckContext) -> CheckResult:
+    if ctx.sole_rectangle() is None:
+        return CheckResult.skipped(NAME, TITLE, "no sole rectangle in the /footsteps attributes")
+    source = zmp_source(ctx)
+    what = "multibody ZMP" if source == "zmp/multibody" else "ZMP reference"
+    zmps = [np.asarray(ctx[source], dtype=float)[:, :2]]
+    if source != "zmp/reference" and ctx.has("zmp/reference"):
+        zmps.append(np.asarray(ctx["zmp/reference"], dtype=float)[:, :2])
+    margins = support_margins(ctx, zmps)
+    m = margins[0]
+    thr = ctx.thresholds.zmp_margin
+    no_support = np.isnan(m)
+    finite = np.where(no_support, np.inf, m)
+    k = int(np.argmin(finite))
+    worst = float(finite[k]) if np.isfinite(finite[k]) else float("nan")
+    outside = finite < thr
+    parts = [f"{what} margin {worst * 1e3:.1f} mm at t = {ctx.at(k):.3f} s (>= {thr * 1e3:g} mm)"]
+    if outside.any():
+        n_out = int(outside.sum())
+        lag = int((outside & samples_after_liftoff(ctx)).sum())
+        parts.append(f"outside at {n_out} samples, {lag} of them within {LIFTOFF_LAG_SAMPLES} samples after a "
+                     f"lift-off" + (" (the smoothed ZMP reference trails a short double support, "
+                                    "docs/differences.md)" if lag == n_out else ""))
+    else:
+        parts.append("inside at every sample")
+    if no_support.any():
+        parts.append(f"no foot in contact at {int(no_support.sum())} samples "
+                     f"(first t = {ctx.at(int(np.argmax(no_support))):.3f} s)")
+    if len(margins) > 1:
+        r = np.where(np.isnan(margins[1]), np.inf, margins[1])
+        parts.append(f"ZMP reference margin {r.min() * 1e3:.1f} mm at t = {ctx.at(int(np.argmin(r))):.3f} s")
+    return CheckResult.measured(
+        NAME, TITLE, value=worst, units="m", comparison=">=", threshold=thr, time=ctx.at(k),
+        message="; ".join(parts), series=m, extra_failure=bool(no_support.any()),
+        quantity=f"signed distance of /{source} to the edge of the support polygon (> 0 inside; NaN: no foot "
+                 "in contact)")
