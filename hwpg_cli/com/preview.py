@@ -177,11 +177,11 @@ class _ClosedLoop:
         for _ in range(m):
             powers.append(phi @ powers[-1])
         self.P = np.vstack(powers[1:])  # (4m, 4): Φ^1 … Φ^m
-        T = np.zeros((4 * m, 2 * m))
-        for i in range(1, m + 1):
-            for j in range(i):
-                T[4 * (i - 1):4 * i, 2 * j:2 * j + 2] = powers[i - 1 - j] @ gamma
-        self.T = T
+        # Block (i, j) of T is Φ^(i-1-j) Γ below the diagonal: a block-Toeplitz matrix.
+        H = np.stack([powers[k] @ gamma for k in range(m)])  # (m, 4, 2)
+        lag = np.arange(m)[:, None] - np.arange(m)[None, :]  # i' - j with i' = i - 1
+        blocks = np.where((lag >= 0)[:, :, None, None], H[np.clip(lag, 0, m - 1)], 0.0)  # (m, m, 4, 2)
+        self.T = blocks.transpose(0, 2, 1, 3).reshape(4 * m, 2 * m)
 
     def run(self, X: np.ndarray, w: np.ndarray, z: np.ndarray) -> np.ndarray:
         """States x_{k+1} (n, 3, axes) from X_0 (4, axes) and inputs w, z (n, axes)."""
