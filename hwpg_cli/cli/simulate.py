@@ -37,7 +37,7 @@ EPILOG = (
 @click.option("--kp", type=float, default=0.1, show_default=True,
               help="Joint motor position gain (pybullet positionGain: fraction of the error removed per step).")
 @click.option("--kd", type=float, default=1.0, show_default=True, help="Joint motor velocity gain (pybullet).")
-@click.option("--solver-iterations", type=click.IntRange(min=1), default=30, show_default=True,
+@click.option("--solver-iterations", type=click.IntRange(min=1), default=20, show_default=True,
               help="Iterations of bullet's constraint solver per step.")
 @click.option("--feet", type=click.Choice(FEET_MODELS), default="box", show_default=True,
               help="Foot collision model: the robot file's sole rectangle (box) or the URDF's meshes.")

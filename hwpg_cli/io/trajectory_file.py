@@ -22,6 +22,8 @@ REQUIRED = (
     "zmp/reference",
     "feet/left/position",
     "feet/right/position",
+    "feet/left/contact",
+    "feet/right/contact",
     "footsteps/position",
 )
 #: datasets a multibody plan has in addition

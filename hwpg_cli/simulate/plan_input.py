@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -29,6 +28,7 @@ class PlanToReplay:
         com: (N, 3) planned CoM [m].
         contact: side → (N,) planned support flags.
         script_name: for titles and messages.
+        robot_model: the root attribute ``robot_model`` (model file and package version).
     """
 
     path: Path
@@ -42,6 +42,7 @@ class PlanToReplay:
     com: np.ndarray
     contact: dict[str, np.ndarray]
     script_name: str
+    robot_model: str = ""
 
     @property
     def n(self) -> int:
@@ -89,6 +90,7 @@ def load_plan(path: str | Path) -> PlanToReplay:
                 contact[side] = (np.asarray(f[key][:], bool) if key in f
                                  else _contact_from_footsteps(f, side, time))
             script_name = _text(f.attrs.get("script_name", path.name))
+            robot_model = _text(f.attrs.get("robot_model", ""))
         except HwpgError:
             raise
         except (OSError, KeyError, ValueError, TypeError, RuntimeError) as exc:
@@ -100,10 +102,12 @@ def load_plan(path: str | Path) -> PlanToReplay:
     if names and names[0] == "root_joint":
         names = names[1:]
     if q.ndim != 2 or q.shape[1] < 8 or v.shape != (n, q.shape[1] - 1):
-        raise TrajectoryFileError(f"{path}: /joints/q {q.shape} and /joints/v {v.shape} do not match a free-flyer robot "
+        raise TrajectoryFileError(f"{path}: /joints/q {q.shape} and /joints/v {v.shape} do not match a "
+                                  "free-flyer robot "
                                   "with one coordinate per joint")
     if len(names) != q.shape[1] - 7:
-        raise TrajectoryFileError(f"{path}: /joints has {len(names)} joint names for {q.shape[1] - 7} joint coordinates")
+        raise TrajectoryFileError(f"{path}: /joints has {len(names)} joint names "
+                                  f"for {q.shape[1] - 7} joint coordinates")
     if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
         raise TrajectoryFileError(f"{path}: /joints/q or /joints/v holds NaN or infinite values")
     if not np.all(np.diff(time) > 0):
@@ -112,7 +116,7 @@ def load_plan(path: str | Path) -> PlanToReplay:
         raise TrajectoryFileError(f"{path}: /zmp/reference or /com/position has the wrong shape")
     return PlanToReplay(path=path, robot=robot_spec, time=time, control_period=T, q=q, v=v,
                         joint_names=tuple(names), zmp_reference=zmp, com=com, contact=contact,
-                        script_name=script_name)
+                        script_name=script_name, robot_model=robot_model)
 
 
 def _contact_from_footsteps(f, side: str, time: np.ndarray) -> np.ndarray:
@@ -127,12 +131,3 @@ def _contact_from_footsteps(f, side: str, time: np.ndarray) -> np.ndarray:
         if int(s) == code:
             out |= (time >= a - 1e-9) & (time <= b + 1e-9)
     return out
-
-
-def legs_of(plan: PlanToReplay) -> dict[str, tuple[str, ...]]:
-    """Leg joint names per side (from the robot file)."""
-    return {side: plan.robot.legs[side].joints for side in ("left", "right")}
-
-
-def parse_legs_attr(text: str) -> dict[str, list[str]]:
-    return json.loads(text)

@@ -37,6 +37,8 @@ class ProgressBar:
         if not self.enabled:
             return
         now = time.perf_counter()
+        if fraction <= 0.0:  # the replay starts now: measure its pace from here
+            self.t0 = now
         if fraction < 1.0 and now - self.last < MIN_INTERVAL:
             return
         self.last = now

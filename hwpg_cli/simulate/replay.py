@@ -48,7 +48,7 @@ class ReplayOptions:
     settle: float = 0.5
     kp: float = 0.1
     kd: float = 1.0
-    solver_iterations: int = 30
+    solver_iterations: int = 20
     feet: str = "box"
     gui: bool = False
     fall_tail: float = 0.5
@@ -167,13 +167,16 @@ def _run(world: World, plan: PlanToReplay, options: ReplayOptions, on_sample, pr
     wall0 = _time.perf_counter()
     pace = options.gui
 
+    pacer = _Pacer(dt) if pace else None
     for _ in range(int(round(options.settle / dt))):
         world.hold_position(qj[0], zeros, options.kp, options.kd)
         world.step()
-        if pace:
-            _time.sleep(dt)
+        if pacer is not None:
+            pacer.tick()
 
     world.reset_contacts()
+    if progress is not None:
+        progress(0.0)
     t = plan.time
     t0, t_end = float(t[0]), float(t[-1])
     n_steps = int(np.floor((t_end - t0) / dt + 0.5))
@@ -192,8 +195,8 @@ def _run(world: World, plan: PlanToReplay, options: ReplayOptions, on_sample, pr
             world.hold_position(qj[i0] + a * (qj[i] - qj[i0]), vj[i0] + a * (vj[i] - vj[i0]), options.kp, options.kd)
             world.step()
             world.accumulate_contacts()
-            if pace:
-                _time.sleep(dt)
+            if pacer is not None:
+                pacer.tick()
         while k_next < plan.n and record_step[k_next] <= j:
             s = world.measure()
             rec.store(k_next, s)
@@ -215,3 +218,16 @@ def _run(world: World, plan: PlanToReplay, options: ReplayOptions, on_sample, pr
     if progress is not None:
         progress(1.0)
     return rec
+
+
+class _Pacer:
+    """Keeps a GUI replay at real-time pace (sleeps only when ahead of the wall clock)."""
+
+    def __init__(self, dt: float):
+        self.dt, self.steps, self.t0 = dt, 0, _time.perf_counter()
+
+    def tick(self) -> None:
+        self.steps += 1
+        ahead = self.steps * self.dt - (_time.perf_counter() - self.t0)
+        if ahead > 0.002:
+            _time.sleep(ahead)

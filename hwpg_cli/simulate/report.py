@@ -17,7 +17,8 @@ def format_table(plan, rec, verdict, options, written: str) -> str:
         ("verdict", verdict.verdict if not verdict.fell
          else f"fell at t = {verdict.fell_at:.2f} s: {verdict.fall_reason}"),
         ("replayed", f"{rec.simulated_time:.2f} s" + (
-            f" of {plan.time[-1] - plan.time[0] + options.settle:.2f} s (stopped {options.fall_tail:g} s after the fall)"
+            f" of {plan.time[-1] - plan.time[0] + options.settle:.2f} s "
+            f"(stopped {options.fall_tail:g} s after the fall)"
             if verdict.fell and not rec.simulated.all() else "")
          + f" (settle {options.settle:g} s), step {options.dt * 1e3:g} ms, position control, "
            f"{rec.wall_time:.1f} s wall ({speed:.1f}x real time)"),

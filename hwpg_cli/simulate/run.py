@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+import os
+import sys
 from dataclasses import dataclass
 from pathlib import Path
+
+import click
 
 from hwpg_cli.errors import OptionError, PlanRejected
 from hwpg_cli.io.atomic import check_output_path
@@ -31,15 +35,22 @@ class Pictures:
 
 
 def simulate_file(path: Path, output: Path | None, options: ReplayOptions, pictures: Pictures,
-                  quiet: bool = False, echo=print) -> Verdict:
+                  quiet: bool = False, echo=None) -> Verdict:
     """Replay ``path``, write ``/simulation`` into ``output`` (default: ``path``), print the table.
 
     Raises:
         TrajectoryFileError, BadInput: (exit 2) unreadable file, point-mass plan, bad option.
         PlanRejected: (exit 3) the robot fell; raised after the group is written.
     """
+    echo = echo or click.echo
     plan = load_plan(path)
     options.check(plan.control_period)
+    if options.gui and sys.platform.startswith("linux") and not (
+            os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        raise OptionError("--gui needs a display (DISPLAY is not set); use --gif or --frames to render headless")
+    mismatch = model_version_mismatch(plan.robot_model)
+    if mismatch and not quiet:
+        echo(f"hwpg simulate: warning: {mismatch}", err=True)
     out = Path(output) if output is not None else Path(path)
     check_output_path(out)
     if pictures.gif is not None:
@@ -83,3 +94,20 @@ def simulate_file(path: Path, output: Path | None, options: ReplayOptions, pictu
         raise PlanRejected(f"{Path(path).name}: the robot fell at t = {verdict.fell_at:.2f} s "
                            f"({verdict.fall_reason}); results in {written}")
     return verdict
+
+
+def model_version_mismatch(robot_model: str) -> str:
+    """A warning when the plan was made with another example-robot-data than the installed one."""
+    import re
+
+    from hwpg_cli.robot.model_files import example_robot_data_version
+
+    m = re.search(r"example-robot-data ([^)\s]+)", robot_model)
+    try:
+        installed = example_robot_data_version()
+    except Exception:  # noqa: BLE001 - reported later, when the model is loaded
+        return ""
+    if m and m.group(1) != installed:
+        return (f"the plan was made with example-robot-data {m.group(1)}, the replay uses {installed} "
+                "(the models may differ)")
+    return ""

@@ -13,6 +13,8 @@ import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
+import numpy as np
+
 from hwpg_cli.errors import RobotFileError
 from hwpg_cli.robot.model_files import ModelFilesNotFound, example_robot_data_dir, model_file
 
@@ -102,7 +104,8 @@ def with_sole_boxes(text: str, sole_links: dict[str, str], rect: tuple[float, fl
                 for col in links[name].findall("collision"):
                     links[name].remove(col)
         col = ET.SubElement(links[sole], "collision")
-        ET.SubElement(col, "origin", xyz=f"{(xmin + xmax) / 2:.6f} {(ymin + ymax) / 2:.6f} {SOLE_BOX_THICKNESS / 2:.6f}",
+        centre = f"{(xmin + xmax) / 2:.6f} {(ymin + ymax) / 2:.6f} {SOLE_BOX_THICKNESS / 2:.6f}"
+        ET.SubElement(col, "origin", xyz=centre,
                       rpy="0 0 0")
         geom = ET.SubElement(col, "geometry")
         ET.SubElement(geom, "box", size=f"{xmax - xmin:.6f} {ymax - ymin:.6f} {SOLE_BOX_THICKNESS:.6f}")
@@ -142,9 +145,7 @@ def fixed_link_offsets(text: str, link: str) -> tuple[str, list[tuple[tuple, tup
     return current, chain[::-1]
 
 
-def _rpy_matrix(rpy) -> "np.ndarray":
-    import numpy as np
-
+def _rpy_matrix(rpy) -> np.ndarray:
     r, p, y = rpy
     cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
     return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
@@ -153,17 +154,13 @@ def _rpy_matrix(rpy) -> "np.ndarray":
 
 
 def _matrix_rpy(R) -> tuple[float, float, float]:
-    import numpy as np
-
     pitch = float(np.arctan2(-R[2, 0], np.hypot(R[0, 0], R[1, 0])))
     if abs(np.cos(pitch)) < 1e-9:  # gimbal lock: put everything in yaw
         return 0.0, pitch, float(np.arctan2(-R[0, 1], R[1, 1]))
     return float(np.arctan2(R[2, 1], R[2, 2])), pitch, float(np.arctan2(R[1, 0], R[0, 0]))
 
 
-def _origin(elem) -> tuple["np.ndarray", "np.ndarray"]:
-    import numpy as np
-
+def _origin(elem) -> tuple[np.ndarray, np.ndarray]:
     o = elem.find("origin") if elem is not None else None
     xyz = np.array([float(v) for v in (o.get("xyz", "0 0 0") if o is not None else "0 0 0").split()])
     rpy = [float(v) for v in (o.get("rpy", "0 0 0") if o is not None else "0 0 0").split()]
@@ -183,8 +180,6 @@ def _set_origin(elem, R, p) -> None:
 
 def _inertial(link):
     """(mass, CoM, inertia matrix about the CoM in the link frame) of a URDF link."""
-    import numpy as np
-
     el = link.find("inertial")
     if el is None or el.find("mass") is None:
         return 0.0, np.zeros(3), np.zeros((3, 3))
@@ -215,8 +210,6 @@ def merge_fixed_links(text: str, keep: tuple[str, ...] = ()) -> str:
     """
     import xml.etree.ElementTree as ET
 
-    import numpy as np
-
     root = ET.fromstring(text)
     links = {link.get("name"): link for link in root.findall("link")}
     while True:
@@ -234,10 +227,10 @@ def merge_fixed_links(text: str, keep: tuple[str, ...] = ()) -> str:
         m = m1 + m2
         if m2 > 0:
             c = (m1 * c1 + m2 * c2) / m
-            I = np.zeros((3, 3))
+            inertia = np.zeros((3, 3))
             for mi, ci, Ii in ((m1, c1, I1), (m2, c2, I2)):
                 d = ci - c
-                I += Ii + mi * (d @ d * np.eye(3) - np.outer(d, d))
+                inertia += Ii + mi * (d @ d * np.eye(3) - np.outer(d, d))
             el = parent.find("inertial")
             if el is None:
                 el = ET.SubElement(parent, "inertial")
@@ -245,8 +238,9 @@ def merge_fixed_links(text: str, keep: tuple[str, ...] = ()) -> str:
                 el.remove(sub)
             ET.SubElement(el, "origin", xyz=" ".join(f"{v:.9g}" for v in c), rpy="0 0 0")
             ET.SubElement(el, "mass", value=f"{m:.9g}")
-            ET.SubElement(el, "inertia", ixx=f"{I[0, 0]:.9g}", ixy=f"{I[0, 1]:.9g}", ixz=f"{I[0, 2]:.9g}",
-                          iyy=f"{I[1, 1]:.9g}", iyz=f"{I[1, 2]:.9g}", izz=f"{I[2, 2]:.9g}")
+            g = inertia
+            ET.SubElement(el, "inertia", ixx=f"{g[0, 0]:.9g}", ixy=f"{g[0, 1]:.9g}", ixz=f"{g[0, 2]:.9g}",
+                          iyy=f"{g[1, 1]:.9g}", iyz=f"{g[1, 2]:.9g}", izz=f"{g[2, 2]:.9g}")
         # shapes
         for tag in ("visual", "collision"):
             for shape in child.findall(tag):

@@ -55,7 +55,7 @@ class World:
 
     def __init__(self, urdf: Path, joint_names, sole_frames: dict[str, tuple[str, list]],
                  leg_joints: dict[str, tuple[str, ...]], friction: float = 1.0, dt: float = 1e-3,
-                 gui: bool = False, solver_iterations: int = 30):
+                 gui: bool = False, solver_iterations: int = 20):
         p = import_pybullet()
         import pybullet_data
 
@@ -165,7 +165,7 @@ class World:
         """Signed distance from the feet's collision shapes to the ground [m] (negative: penetration)."""
         p, c = self.p, self.client
         gap = np.inf
-        for link, side in self.foot_of_link.items():
+        for link in self.foot_of_link:
             for pt in p.getClosestPoints(self.body, self.plane, 0.5, linkIndexA=link, physicsClientId=c):
                 gap = min(gap, pt[8])
         return float(gap)
