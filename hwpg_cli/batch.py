@@ -122,15 +122,16 @@ def make_jobs(scripts: Iterable[Path], outdir: Path | None, single_output: Path 
 _robots: dict[str, object] = {}
 
 
-def run_job(job: Job, robot: str) -> JobResult:
+def run_job(job: Job, robot: str, options=None) -> JobResult:
     """Plan one job in this process; never raises for a bad job (the result says how it ended)."""
-    from hwpg_cli.cli.plan import plan_one
+    from hwpg_cli.cli.plan import PlanOptions, plan_one
     from hwpg_cli.robot.robot_file import load_robot_spec
 
     t0 = time.perf_counter()
     try:
         spec = load_robot_spec(robot)
-        result, line = plan_one(Path(job.script), Path(job.output), spec, job.overrides, _robots.get(robot))
+        result, line = plan_one(Path(job.script), Path(job.output), spec, job.overrides, _robots.get(robot),
+                                options or PlanOptions())
         _robots[robot] = result.robot
         return JobResult(job.script, job.output, job.label, EXIT_OK, "ok", time.perf_counter() - t0,
                          int(result.time.shape[0]), line)
@@ -157,12 +158,12 @@ def _worker_init() -> None:
 
 
 def run_batch(jobs: list[Job], robot: str, workers: int, fail_fast: bool,
-              on_done: Callable[[JobResult], None]) -> list[JobResult]:
+              on_done: Callable[[JobResult], None], options=None) -> list[JobResult]:
     """Run jobs on ``workers`` processes; results in job order."""
     if workers <= 1 or len(jobs) == 1:
         results = []
         for job in jobs:
-            r = run_job(job, robot)
+            r = run_job(job, robot, options)
             results.append(r)
             on_done(r)
             if fail_fast and r.exit_code:
@@ -177,7 +178,7 @@ def run_batch(jobs: list[Job], robot: str, workers: int, fail_fast: bool,
             while (queue and not stop) or pending:
                 while queue and not stop and len(pending) < 2 * workers:
                     i, job = queue.pop(0)
-                    pending[pool.submit(run_job, job, robot)] = i
+                    pending[pool.submit(run_job, job, robot, options)] = i
                 done, _ = wait(pending, return_when=FIRST_COMPLETED)
                 for fut in done:
                     i = pending.pop(fut)

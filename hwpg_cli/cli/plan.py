@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import os
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import click
 
-from hwpg_cli.errors import BatchFailed, OptionError
+from hwpg_cli.errors import BatchFailed, OptionError, PlanRejected
 
 PLAN_EPILOG = (
     "\b\nExamples:\n"
@@ -41,11 +42,15 @@ PLAN_EPILOG = (
 @click.option("--keep-going", is_flag=True, help="Plan every job even after failures (the default).")
 @click.option("--summary", "summary_path", type=click.Path(path_type=Path), default=None,
               help="Write a machine-readable summary of the jobs (.json or .csv).")
+@click.option("--strict", is_flag=True,
+              help="Reject (exit 3, no file) a plan that fails any validation check.")
+@click.option("--no-validate", is_flag=True, help="Skip the validation checks (no /validation group).")
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing on success.")
+@click.option("-v", "--verbose", is_flag=True, help="Print every validation check, not only the failed ones.")
 @click.option("--debug", is_flag=True, hidden=True)
 def plan(scripts: tuple[Path, ...], output: str | None, robot: str, overrides: tuple[str, ...],
          sweeps: tuple[str, ...], jobs: int | None, fail_fast: bool, keep_going: bool, summary_path: Path | None,
-         quiet: bool, debug: bool) -> None:
+         strict: bool, no_validate: bool, quiet: bool, verbose: bool, debug: bool) -> None:
     """Plan the walk of each command SCRIPT and write its trajectory file (HDF5).
 
     The pipeline is jrl-walkgen's: footsteps, ZMP reference, feet, CoM by
@@ -65,6 +70,9 @@ def plan(scripts: tuple[Path, ...], output: str | None, robot: str, overrides: t
         raise OptionError(f"-o {output}: no such folder (expected an existing folder {what})")
     single = Path(output) if output is not None and not folder else None
     outdir = Path(output) if folder else None
+    if strict and no_validate:
+        raise OptionError("--strict needs the validation: drop --no-validate")
+    options = PlanOptions(validate=not no_validate, strict=strict, verbose=verbose)
     job_list = make_jobs(scripts, outdir, single, overrides, sweeps)
     from hwpg_cli.io.atomic import check_output_path
 
@@ -76,14 +84,24 @@ def plan(scripts: tuple[Path, ...], output: str | None, robot: str, overrides: t
         from hwpg_cli.robot.robot_file import load_robot_spec
 
         _, line = plan_one(Path(job_list[0].script), Path(job_list[0].output), load_robot_spec(robot),
-                           job_list[0].overrides)
+                           job_list[0].overrides, options=options)
         if not quiet:
             click.echo(line)
         return
-    run_many(job_list, robot, jobs or os.cpu_count() or 1, fail_fast, summary_path, quiet)
+    run_many(job_list, robot, jobs or os.cpu_count() or 1, fail_fast, summary_path, quiet, options)
 
 
-def run_many(job_list, robot: str, workers: int, fail_fast: bool, summary_path: Path | None, quiet: bool) -> None:
+@dataclass(frozen=True)
+class PlanOptions:
+    """What happens after planning: validation, strictness, verbosity."""
+
+    validate: bool = True
+    strict: bool = False
+    verbose: bool = False
+
+
+def run_many(job_list, robot: str, workers: int, fail_fast: bool, summary_path: Path | None, quiet: bool,
+             options: PlanOptions) -> None:
     from hwpg_cli.batch import batch_exit_code, run_batch, summary_table, summary_text
     from hwpg_cli.io.atomic import atomic_output
     from hwpg_cli.robot.robot_file import load_robot_spec
@@ -96,7 +114,7 @@ def run_many(job_list, robot: str, workers: int, fail_fast: bool, summary_path: 
         elif not quiet:
             click.echo(r.message)
 
-    results = run_batch(job_list, robot, min(workers, len(job_list)), fail_fast, done)
+    results = run_batch(job_list, robot, min(workers, len(job_list)), fail_fast, done, options)
     if not quiet:
         click.echo(summary_table(results))
     if summary_path is not None:
@@ -110,10 +128,12 @@ def run_many(job_list, robot: str, workers: int, fail_fast: bool, summary_path: 
         raise BatchFailed(f"{failed} of {len(job_list)} plans failed{extra}", code)
 
 
-def plan_one(script: Path, out: Path, spec, overrides: tuple[str, ...], robot=None):
-    """Parse, plan and write one script; return (PlanResult, summary line)."""
+def plan_one(script: Path, out: Path, spec, overrides: tuple[str, ...], robot=None,
+             options: PlanOptions = PlanOptions()):
+    """Parse, plan, validate and write one script; return (PlanResult, summary text)."""
     from hwpg_cli.io.atomic import atomic_output
-    from hwpg_cli.io.plan_file import write_plan
+    from hwpg_cli.io.plan_file import plan_contents
+    from hwpg_cli.io.trajectory_file import write_trajectory
     from hwpg_cli.language.parser import parse_override, parse_text, read_script
     from hwpg_cli.pipeline import PatternGenerator
     from hwpg_cli.plugins import load_plugins
@@ -126,9 +146,26 @@ def plan_one(script: Path, out: Path, spec, overrides: tuple[str, ...], robot=No
         parse_override(ov, i, state)
     gen = PatternGenerator(spec, state, robot)
     result = gen.run()
+    attrs, datasets, groups = plan_contents(result, text, Path(name).name)
+    report_lines: list[str] = []
+    t_check = time.perf_counter()
+    if options.validate:
+        from hwpg_cli.validation import inputs_from_datasets, run_checks
+
+        report = run_checks(*inputs_from_datasets(datasets, attrs, groups), robot=getattr(result, "robot", None))
+        lines = report.summary_lines()
+        report_lines = lines if options.verbose else [lines[0]] + [ln for ln in lines[1:] if "FAIL" in ln[:8]]
+        if options.strict and not report.passed:
+            failed = "; ".join(f"{c.name}: {c.message}" for c in report.failed)
+            raise PlanRejected(f"{script}: the plan fails validation (--strict): {failed}")
+        datasets.update(report.datasets())
+        groups.update(report.group_attrs())
+    t_check = time.perf_counter() - t_check
     with atomic_output(out) as tmp:
-        write_plan(result, tmp, text, Path(name).name)
-    return result, summary(out, result, time.perf_counter() - t0)
+        write_trajectory(tmp, attrs, datasets, groups)
+    elapsed = time.perf_counter() - t0
+    line = summary(out, result, elapsed - t_check) + (f", validated in {t_check:.2f} s" if options.validate else "")
+    return result, "\n".join([line] + report_lines)
 
 
 def summary(out: Path, r, elapsed: float) -> str:
@@ -144,5 +181,5 @@ def summary(out: Path, r, elapsed: float) -> str:
             e1 = np.linalg.norm(r.motion_stage1.zmp - r.zmp_reference, axis=1)
             msg += f" (stage 1: max {e1.max() * 1e3:.1f} mm)"
         parts.append(msg)
-    parts.append(f"planned in {elapsed:.2f} s ({duration / elapsed:.0f}x real time)")
+    parts.append(f"planned and written in {elapsed:.2f} s ({duration / elapsed:.0f}x real time)")
     return "; ".join(parts)

@@ -41,19 +41,21 @@ def validate(files: tuple[Path, ...], strict: bool, no_write: bool, collision_st
     /validation group with the report, atomically (a copy is written, then
     renamed onto the file).
     """
-    from hwpg_cli.validation import Thresholds, validate_file
+    from hwpg_cli.validation import Thresholds, store_report, validate_file
 
     thresholds = Thresholds(collision_stride=0 if no_collision else collision_stride)
     failed = []
     for path in files:
-        report = validate_file(path, write=not no_write, thresholds=thresholds)
+        report = validate_file(path, write=False, thresholds=thresholds)
         lines = report.summary_lines(timings=verbose)
         prefix = f"{path}: " if len(files) > 1 or quiet else ""
         click.echo(prefix + lines[0])
         if not quiet:
             for line in lines[1:]:
                 click.echo(line)
-            if not no_write:
+        if not no_write:
+            store_report(path, report)  # after the summary: a read-only file still gets checked
+            if not quiet:
                 click.echo(f"  report written to {path}:/validation")
         if not report.passed:
             failed.append((path, report))

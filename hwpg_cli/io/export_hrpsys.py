@@ -104,6 +104,8 @@ def remaining_times(contact: np.ndarray, time: np.ndarray) -> np.ndarray:
 
 
 def _table(time: np.ndarray, values: np.ndarray, value_format: str = VALUE_FORMAT) -> str:
+    # values that print as zero print as "0.0…", not "-0.0…"
+    values = np.where(np.abs(values) < 0.5 * 10.0 ** -int(value_format[2:-1]), 0.0, values)
     buf = io.StringIO()
     fmt = " ".join([TIME_FORMAT] + [value_format] * values.shape[1])
     np.savetxt(buf, np.column_stack([time, values]), fmt=fmt)

@@ -105,8 +105,8 @@ def plan_datasets(result: PlanResult) -> dict[str, Dataset]:
     return ds
 
 
-def write_plan(result: PlanResult, path: Path, script_text: str, script_name: str) -> None:
-    """Write the complete trajectory file of ``result`` at ``path`` (inside ``atomic_output``)."""
+def plan_contents(result: PlanResult, script_text: str, script_name: str):
+    """(root attributes, datasets, group attributes) of the trajectory file of ``result``."""
     spec = result.spec
     attrs = {
         "hwpg_version": __version__,
@@ -133,4 +133,9 @@ def write_plan(result: PlanResult, path: Path, script_text: str, script_name: st
             "joint_names": result.robot.joint_names(), "quat_order": "xyzw",
             "legs": json.dumps({s: list(result.robot.legs[s].joint_names) for s in SIDES}),
             "reference_pose": spec.reference_pose}
-    write_trajectory(path, attrs, plan_datasets(result), groups)
+    return attrs, plan_datasets(result), groups
+
+
+def write_plan(result: PlanResult, path: Path, script_text: str, script_name: str) -> None:
+    """Write the complete trajectory file of ``result`` at ``path`` (inside ``atomic_output``)."""
+    write_trajectory(path, *plan_contents(result, script_text, script_name))

@@ -20,10 +20,10 @@ from hwpg_cli.validation.context import (CheckContext, ModelUnavailable, Thresho
                                          inputs_from_datasets, inputs_from_file)
 from hwpg_cli.validation.report import CheckResult, ValidationReport
 from hwpg_cli.validation.runner import ORDER, run_checks
-from hwpg_cli.validation.storage import validate_file, write_validation
+from hwpg_cli.validation.storage import store_report, validate_file, write_validation
 
 __all__ = [
     "CHECKS", "Check", "CheckContext", "CheckResult", "ModelUnavailable", "ORDER", "Thresholds",
     "ValidationReport", "check_names", "flatten_attrs", "inputs_from_datasets", "inputs_from_file",
-    "register_check", "run_checks", "validate_file", "write_validation",
+    "register_check", "run_checks", "store_report", "validate_file", "write_validation",
 ]

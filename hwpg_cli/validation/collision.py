@@ -144,7 +144,7 @@ def _build(key, model, urdf, srdf, dirs, legs) -> CollisionModel:
     if key not in _CACHE:
         try:
             _CACHE[key] = CollisionModel(model, urdf, srdf, dirs, legs)
-        except (ValueError, RuntimeError, OSError) as exc:
+        except (ValueError, RuntimeError, OSError, AttributeError, ImportError) as exc:
             first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
             raise ModelUnavailable(f"cannot load the collision geometry ({first})") from None
     return _CACHE[key]

@@ -26,7 +26,6 @@ INPUT_DATASETS = (
     "time", "zmp/reference", "zmp/multibody", "com/position",
     "feet/left/position", "feet/left/orientation", "feet/left/contact",
     "feet/right/position", "feet/right/orientation", "feet/right/contact",
-    "footsteps/position", "footsteps/side", "footsteps/t_land", "footsteps/t_liftoff",
     "joints/q", "joints/v", "joints/limits/lower", "joints/limits/upper", "joints/limits/velocity",
 )
 #: groups whose attributes the checks read

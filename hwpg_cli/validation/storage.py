@@ -74,15 +74,10 @@ def validate_file(path: str | Path, *, write: bool = True, thresholds: Threshold
                   robot=None) -> ValidationReport:
     """Run the checks on a trajectory file and (``write``) store the report in its ``/validation``.
 
-    The file is replaced atomically: it is copied to a temporary file in its folder, the
-    group is written there, and the copy is renamed onto the file; a failure leaves the
-    file as it was.
-
     Raises:
         TrajectoryFileError: (exit 2) not a readable hwpg trajectory.
-        HwpgError: the file cannot be rewritten.
+        HwpgError: the file cannot be rewritten (see :func:`store_report`).
     """
-    from hwpg_cli.io.atomic import atomic_output
     from hwpg_cli.io.trajectory_file import open_trajectory
 
     path = Path(path)
@@ -90,13 +85,25 @@ def validate_file(path: str | Path, *, write: bool = True, thresholds: Threshold
         data, attrs = _read(f, path)
     report = run_checks(data, attrs, robot, thresholds=thresholds)
     if write:
-        import h5py
-
-        with atomic_output(path) as tmp:
-            shutil.copyfile(path, tmp)
-            with h5py.File(tmp, "r+") as f:
-                write_validation(f, report)
+        store_report(path, report)
     return report
+
+
+def store_report(path: str | Path, report: ValidationReport) -> None:
+    """Replace the ``/validation`` group of the file ``path`` with ``report``, atomically.
+
+    The file is copied to a temporary file in its folder, the group is written there,
+    and the copy is renamed onto the file: a failure leaves the file as it was.
+    """
+    import h5py
+
+    from hwpg_cli.io.atomic import atomic_output
+
+    path = Path(path)
+    with atomic_output(path) as tmp:
+        shutil.copyfile(path, tmp)
+        with h5py.File(tmp, "r+") as f:
+            write_validation(f, report)
 
 
 def _read(f, path: Path) -> tuple[dict, dict]:
