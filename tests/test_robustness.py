@@ -41,10 +41,10 @@ def test_full_disk_is_one_line_and_keeps_the_old_file(tmp_path):
     out.write_bytes(b"previous plan")
     code = (
         "import errno\n"
-        "import hwpg_cli.io.plan_file as pf\n"
+        "import hwpg_cli.io.trajectory_file as tf\n"
         "def full(*a, **k):\n"
         "    raise OSError(errno.ENOSPC, 'No space left on device')\n"
-        "pf.write_trajectory = full\n"
+        "tf.write_trajectory = full\n"
         "from hwpg_cli.cli.main import main\n"
         f"main(['plan', 'commands/talos-listing1.txt', '-o', r'{out}'])\n"
     )

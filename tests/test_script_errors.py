@@ -461,4 +461,7 @@ def test_valid_script_plans(ran: dict[str, Ran], c: CliCase) -> None:
         assert params["stepheight"] == pytest.approx(0.05)
         assert params["singlesupporttime"] == pytest.approx(0.9)
     else:
-        assert str(out / "walk.h5") in r.run.out and r.run.out.count("\n") == 1, r.run.shown()
+        # the summary line, then the validation's verdict (every check passes on this walk)
+        lines = r.run.out.splitlines()
+        assert lines[0].startswith(f"{out / 'walk.h5'}: ") and lines[1:] == ["validation: PASS: 8 of 8 checks passed"], \
+            r.run.shown()
