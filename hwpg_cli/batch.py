@@ -47,6 +47,8 @@ class JobResult:
         message: the summary line on success, the one-line error otherwise.
         duration: wall time [s]; samples: rows planned (0 on failure).
         verdict: ``ok``, ``bad input``, ``rejected`` or ``error``.
+        validation: the validation's verdict line ("" when not validated).
+        details: lines printed after the message (the failed checks).
     """
 
     script: str
@@ -57,6 +59,8 @@ class JobResult:
     duration: float
     samples: int
     message: str
+    validation: str = ""
+    details: tuple[str, ...] = ()
 
 
 VERDICTS = {EXIT_OK: "ok", EXIT_BAD_INPUT: "bad input", EXIT_REJECTED: "rejected", EXIT_RUNTIME: "error"}
@@ -133,8 +137,10 @@ def run_job(job: Job, robot: str, options=None) -> JobResult:
         result, line = plan_one(Path(job.script), Path(job.output), spec, job.overrides, _robots.get(robot),
                                 options or PlanOptions())
         _robots[robot] = result.robot
+        first, *rest = line.split("\n")
+        verdict_line = rest[0].removeprefix("validation: ") if rest else ""
         return JobResult(job.script, job.output, job.label, EXIT_OK, "ok", time.perf_counter() - t0,
-                         int(result.time.shape[0]), line)
+                         int(result.time.shape[0]), first, verdict_line, tuple(rest))
     except HwpgError as exc:
         from hwpg_cli.errors import ScriptError
 
@@ -221,13 +227,16 @@ def summary_table(results: list[JobResult]) -> str:
     return "\n".join("  ".join(c.ljust(w) for c, w in zip(row, widths)).rstrip() for row in rows)
 
 
+SUMMARY_FIELDS = ("script", "output", "label", "exit_code", "verdict", "duration", "samples", "validation", "message")
+
+
 def summary_text(results: list[JobResult], fmt: str) -> str:
-    """The machine-readable summary (``json`` or ``csv``)."""
+    """The machine-readable summary (``json`` or ``csv``): one record per job, one line per record."""
+    records = [{k: asdict(r)[k] for k in SUMMARY_FIELDS} for r in results]
     if fmt == "json":
-        return json.dumps([asdict(r) for r in results], indent=2) + "\n"
+        return json.dumps(records, indent=2) + "\n"
     buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=list(asdict(results[0]).keys()) if results else list(JobResult.__annotations__))
+    w = csv.DictWriter(buf, fieldnames=SUMMARY_FIELDS, lineterminator="\n")
     w.writeheader()
-    for r in results:
-        w.writerow(asdict(r))
+    w.writerows(records)
     return buf.getvalue()

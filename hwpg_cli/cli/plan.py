@@ -112,7 +112,7 @@ def run_many(job_list, robot: str, workers: int, fail_fast: bool, summary_path: 
         if r.exit_code:
             click.echo(r.message, err=True)
         elif not quiet:
-            click.echo(r.message)
+            click.echo("\n".join((r.message, *r.details)))
 
     results = run_batch(job_list, robot, min(workers, len(job_list)), fail_fast, done, options)
     if not quiet:
