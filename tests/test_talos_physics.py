@@ -156,3 +156,13 @@ def test_one_stage_plan_has_no_correction(planned):
         assert f.attrs["stages"] == 1 and f.attrs["zmp_algorithm"] == "KajitaOneStage"
         np.testing.assert_array_equal(f["com/position"][()], f["com/position_stage1"][()])
         assert "zmp/multibody_stage1" not in f
+
+
+def test_second_stage_starts_without_a_jerk_at_a_lower_com(planned):
+    # knees bent by a lower :comheight move the standing whole-body CoM off the planned
+    # one: the correction must start at rest on that offset, not jerk toward it
+    with h5py.File(planned("commands/talos-listing1.txt", "--set", "comheight=0.837", "--no-validate"), "r") as f:
+        e1 = np.linalg.norm(f["zmp/multibody_stage1"][()] - f["zmp/reference"][()], axis=1)
+        e2 = np.linalg.norm(f["zmp/multibody"][()] - f["zmp/reference"][()], axis=1)
+    assert e2[:50].max() < 1e-3
+    assert e2.max() <= 0.5 * e1.max()

@@ -22,10 +22,15 @@ def second_stage_correction(model: CartTable, zmp_error: np.ndarray, preview_sam
         preview_samples: N_L.
 
     Returns:
-        (rows, 3, 2) correction [m, m/s, m/s²], starting at rest at zero like jrl-walkgen's.
+        (rows, 3, 2) correction [m, m/s, m/s²], starting at rest on the initial error.
     """
     # Past the last row the robot stands still: the error keeps its last value.
     tail = np.repeat(zmp_error[-1:], preview_samples, axis=0)
     dz = np.concatenate((zmp_error, tail))
-    return preview_control(model, dz, preview_samples, x0=np.zeros((3, 2)), integral0=np.zeros(2),
-                           gains=preview_gains(model, preview_samples))
+    # jrl-walkgen starts the correction at rest at zero. When the standing robot's
+    # whole-body CoM is not above the planned one (a :comheight other than the
+    # reference pose's bends the knees and moves it), the error is not zero at
+    # t = 0 and that start jerks the CoM: a 14 cm multibody-ZMP spike on listing 1
+    # at :comheight 0.837. Starting at rest on the initial error shifts the
+    # standing robot instead, which is what the error asks for.
+    return preview_control(model, dz, preview_samples, gains=preview_gains(model, preview_samples))
