@@ -249,7 +249,8 @@ SCRIPT_CASES = [
     case("unknown-zmp-algorithm", ":SetAlgoForZmpTrajectory »Wieber\n" + VALID, "unknown value 'Wieber'",
          "Kajita", "KajitaOneStage"),
     case("zmp-algorithm-wrong-case", ":SetAlgoForZmpTrajectory »kajita\n" + VALID, "did you mean Kajita"),
-    case("walkmode-2-not-available", ":walkmode »2\n" + VALID, ":walkmode 2", "not available"),
+    case("walkmode-2-needs-an-obstacle", ":walkmode »2\n" + VALID, ":walkmode 2", "needs :obstacleparameters"),
+    case("walkmode-3-not-available", ":walkmode »3\n" + VALID, ":walkmode 3", "not available", "0", "2", "5"),
     case("bad-zmp-frame", ":SetZMPFrame »foot\n" + VALID, "unknown value 'foot'", "world", "waist"),
     # encoding, empty scripts
     case("non-utf8-byte", b":stepheight 0.07\n:omega 0.0 \xff\n" + VALID.encode(), "UTF-8", "0xff", at=(2, 12)),
@@ -298,7 +299,8 @@ SET_CASES = [
     setcase("set-second-option-bad", ["stepheight=0.05", "omega=x"], "--set:2:7: error: ", "'x' is not a number"),
     setcase("set-two-values", ["singlesupporttime=0.7,0.8"], "--set:1:23: error: ", "takes 1 argument, got 2"),
     setcase("set-not-multiple-of-period", ["previewcontroltime=1.6031"], "--set:1:20: error: ", "is not a multiple"),
-    setcase("set-walkmode-2", ["walkmode=2"], "--set:1:10: error: ", "not available"),
+    setcase("set-walkmode-2", ["walkmode=2"], "--set:1:10: error: ", "needs :obstacleparameters"),
+    setcase("set-walkmode-7", ["walkmode=7"], "--set:1:10: error: ", "not available"),
     setcase("set-unknown-algorithm", ["SetAlgoForZmpTrajectory=Foo"], "--set:1:25: error: ", "Kajita",
             "KajitaOneStage"),
 ]
