@@ -6,7 +6,8 @@
 Three figures per walk:
 - per stage (median of the repeats), in-process, the robot model already loaded;
 - the whole plan in-process (parse, plan, write the HDF5 file);
-- ``hwpg plan`` of a trivial script from a cold process (imports included).
+- the validation checks that ``hwpg plan`` runs after planning (``--no-validate`` skips them);
+- ``hwpg plan`` of a trivial script from a cold process (imports and validation included).
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from hwpg_cli.io.atomic import atomic_output  # noqa: E402
-from hwpg_cli.io.plan_file import write_plan  # noqa: E402
+from hwpg_cli.io.plan_file import plan_contents, write_plan  # noqa: E402
 from hwpg_cli.language.parser import parse_text  # noqa: E402
 from hwpg_cli.pipeline import PatternGenerator, load_robot  # noqa: E402
 from hwpg_cli.plugins import load_plugins  # noqa: E402
@@ -64,6 +65,13 @@ def bench(name: str, text: str, robot, spec, repeat: int) -> None:
     wall, cpu = statistics.median(walls), statistics.median(cpus)
     print(f"{'whole plan + HDF5 write':<28}{wall * 1e3:>10.1f}   (CPU {cpu * 1e3:.1f} ms)")
     print(f"=> {duration / wall:.0f} s of motion planned per s of compute (wall), {duration / cpu:.0f} (CPU)")
+    from hwpg_cli.validation import inputs_from_datasets, run_checks
+
+    contents = plan_contents(result, text, name)
+    run_checks(*inputs_from_datasets(contents[1], contents[0], contents[2]), robot=robot)  # meshes loaded once
+    t = time.perf_counter()
+    report = run_checks(*inputs_from_datasets(contents[1], contents[0], contents[2]), robot=robot)
+    print(f"{'validation (8 checks)':<28}{(time.perf_counter() - t) * 1e3:>10.1f}   ({report.verdict_line()})")
 
 
 def cold_process() -> float:

@@ -170,7 +170,8 @@ def test_every_sample_collision_pass_agrees_with_the_two_pass_default(report50, 
         data, attrs = inputs_from_file(f)
     full = run_checks(data, attrs, thresholds=Thresholds(collision_stride=1), only=["self_collision"])
     c, d = full["self_collision"], report50[0]["self_collision"]
-    assert c.value == d.value and c.time == d.time
+    # GJK warm-starts from the previous query of a pair, so the passes agree to rounding
+    assert c.value == pytest.approx(d.value, abs=1e-12) and c.time == d.time
 
 
 # --------------------------------------------------------------------------- broken copies

@@ -7,9 +7,12 @@ against 230 µs for the meshes, and a hull contains its mesh, so a hull distance
 is a lower bound of the mesh distance (equal for the convex parts that come
 close on Talos: thighs, knees, ankles).
 
-Two passes keep the cost down: every pair every ``collision_stride`` samples,
-then, at every sample, only the pairs that came within ``collision_band`` at a
-strided sample. With the default stride 5, a pair left out is farther than the
+Three passes keep the cost down: bounding spheres of the hulls (one numpy
+expression per strided sample) rule out the pairs that stay far apart; the
+other pairs are measured every ``collision_stride`` samples; then, at every
+sample, only the pairs that came within ``collision_band`` at a strided sample.
+A sphere bound never exceeds the hull distance, so a pair it rules out is
+farther than the band wherever it was measured. With the default stride 5, a pair left out is farther than the
 band at samples at most two periods away from any sample; on Talos walks a pair
 distance changes by at most 8 mm a period, so the band (5 cm, widened to the
 largest change seen between strided samples) is safe.
@@ -62,6 +65,17 @@ class CollisionModel:
         self.n_geometries = len(gm.geometryObjects)
         self.n_leg_geometries = sum(on_leg)
         self.pair_names = [(gm.geometryObjects[a].name, gm.geometryObjects[b].name) for a, b in keep]
+        self.pairs = np.array(keep, dtype=int).reshape(-1, 2)
+        # Bounding spheres of the hulls, in their parent joint's frame.
+        self.sphere_joint = np.array([g.parentJoint for g in gm.geometryObjects], dtype=int)
+        centres, radii = [], []
+        for g in gm.geometryObjects:
+            geom = g.geometry
+            geom.computeLocalAABB()
+            centres.append(g.placement.act(np.asarray(geom.aabb_center, dtype=float)))
+            radii.append(float(geom.aabb_radius))
+        self.sphere_centre = np.array(centres).reshape(-1, 3)
+        self.sphere_radius = np.array(radii)
         assert all((int(cp.first), int(cp.second)) == ab for cp, ab in zip(gm.collisionPairs, keep))
         self.load_seconds = _time.perf_counter() - t0
 
@@ -81,25 +95,44 @@ class CollisionModel:
         stride = max(1, int(stride))
         strided = np.unique(np.r_[np.arange(0, n, stride), n - 1]) if n else np.zeros(0, int)
         t0 = _time.perf_counter()
-        D = np.empty((strided.shape[0], npairs))
+        # Pass 0: sphere bounds at the strided samples; only the pairs that may come
+        # within the band are measured.
+        joints = np.unique(self.sphere_joint)
+        centres = np.empty((strided.shape[0], self.sphere_joint.shape[0], 3))
+        Rj = np.empty((joints.shape[0], 3, 3))
+        pj = np.empty((joints.shape[0], 3))
+        slot = np.searchsorted(joints, self.sphere_joint)
+        for row, k in enumerate(strided):
+            pin.forwardKinematics(model, data, q[k])
+            for s, j in enumerate(joints):
+                M = data.oMi[int(j)]
+                Rj[s], pj[s] = M.rotation, M.translation
+            centres[row] = np.einsum("gij,gj->gi", Rj[slot], self.sphere_centre) + pj[slot]
+        a, b = self.pairs[:, 0], self.pairs[:, 1]
+        bound = (np.linalg.norm(centres[:, a] - centres[:, b], axis=2)
+                 - self.sphere_radius[a] - self.sphere_radius[b])
+        slack = np.abs(np.diff(bound, axis=0)).max() if bound.shape[0] > 1 else 0.0
+        candidates = np.flatnonzero(bound.min(axis=0) < max(band, slack))
+        _activate(gd, npairs, set(candidates.tolist()))
+        # Pass 1: the candidates at the strided samples; the others keep their bound.
+        D = bound.copy()
         for row, k in enumerate(strided):
             pin.computeDistances(model, data, gm, gd, q[k])
-            D[row] = [r.min_distance for r in results]
+            D[row, candidates] = [results[int(i)].min_distance for i in candidates]
         t1 = _time.perf_counter()
         best = np.full(n, np.inf)
         which = np.zeros(n, dtype=int)
-        best[strided] = D.min(axis=1)
-        which[strided] = D.argmin(axis=1)
+        # The minimum at a strided sample is a measured distance (a bound only if no pair was measured).
+        measured = D[:, candidates] if candidates.size else D
+        ids = candidates if candidates.size else np.arange(npairs)
+        best[strided] = measured.min(axis=1)
+        which[strided] = ids[measured.argmin(axis=1)]
         refined: list[int] = []
         if stride > 1 and n > 1:
             jump = np.abs(np.diff(D, axis=0)).max() if D.shape[0] > 1 else 0.0
             band = max(band, float(jump))
             refined = [int(i) for i in np.flatnonzero(D.min(axis=0) < band)]
             if refined:
-                keep = set(refined)
-                for i in range(npairs):
-                    if i not in keep:
-                        gd.deactivateCollisionPair(i)
                 rest = np.setdiff1d(np.arange(n), strided)
                 for k in rest:
                     i = pin.computeDistances(model, data, gm, gd, q[k])
@@ -109,8 +142,17 @@ class CollisionModel:
                 best[rest] = np.nan
         t2 = _time.perf_counter()
         cost = {"pass1_seconds": t1 - t0, "pass1_samples": int(strided.shape[0]), "pass2_seconds": t2 - t1,
-                "pairs_refined": len(refined), "band": band}
+                "pairs_measured": int(candidates.shape[0]), "pairs_refined": len(refined), "band": band}
         return best, which, cost
+
+
+def _activate(gd, npairs: int, active: set[int]) -> None:
+    """Make exactly the pairs ``active`` take part in ``computeDistances``."""
+    for i in range(npairs):
+        if i in active:
+            gd.activateCollisionPair(i)
+        else:
+            gd.deactivateCollisionPair(i)
 
 
 def _below(model, joint: int, joints: set[int]) -> bool:
