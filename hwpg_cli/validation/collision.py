@@ -133,6 +133,7 @@ class CollisionModel:
             band = max(band, float(jump))
             refined = [int(i) for i in np.flatnonzero(D.min(axis=0) < band)]
             if refined:
+                _activate(gd, npairs, set(refined))
                 rest = np.setdiff1d(np.arange(n), strided)
                 for k in rest:
                     i = pin.computeDistances(model, data, gm, gd, q[k])
