@@ -92,6 +92,10 @@ class SupportPolygons:
     index: np.ndarray
     period: float
 
+    def shifted(self, start: int) -> SupportPolygons:
+        """The same polygons for the samples from ``start`` on (sample ``start`` becomes sample 0)."""
+        return SupportPolygons(self.polygons, self.index[start:], self.period) if start else self
+
     def extended(self, samples: int) -> np.ndarray:
         """Polygon index for ``samples`` samples: past the timeline the last polygon holds."""
         idx = self.index

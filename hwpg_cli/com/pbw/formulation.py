@@ -17,7 +17,7 @@ The three criteria (jerk weight 1, as the paper writes them):
   constraint: :math:`X = -(P_{zu}^T P_{zu} + \tfrac{1}{\beta} I)^{-1} P_{zu}^T (P_{zs} x_k - Z^{ref})`,
   which is eq. 18 with :math:`R/Q = 1/\beta`; hwpg uses Kajita's :math:`R/Q = 10^{-6}`.
 - eq. 19 — :math:`\min \tfrac12\|X\|^2` subject to the ZMP inside the support polygons,
-  and (hwpg) a terminal rest condition :math:`\dot c = \ddot c = 0` at the end of the horizon.
+  and (hwpg) the walk ends at rest: :math:`\dot c = \ddot c = 0` at the last sample of the plan.
 - eq. 20 — :math:`\min \tfrac12\|X\|^2 + \tfrac{\alpha}{2}\|\dot C\|^2 + \tfrac{\beta}{2}\|Z - Z^{ref}\|^2`
   subject to the same constraints.
 
@@ -44,7 +44,6 @@ import numpy as np
 import scipy.linalg
 import scipy.sparse as sp
 
-from hwpg_cli.com.preview import CartTable
 
 
 def cart_table(dt: float, h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -64,7 +63,7 @@ class Prediction:
         h: z_c / g [s²].
         A, B: the model over one QP period.
         Pzs, Pzu: (N, 3), (N, N) ZMP at the QP samples (end of each QP period).
-        Pvs, Pvu: CoM velocity at the QP samples.
+        Pvs, Pvu: CoM velocity at the QP samples; Pas, Pau: CoM acceleration there.
         Pfs, Pfu: (N·r, 3), (N·r, N) ZMP at every control sample; row i·r + s − 1 is
             the s-th control sample of QP period i (s = r is the QP sample).
         Pts, Ptu: (2, 3), (2, N) CoM velocity and acceleration at the end of the horizon.
@@ -81,6 +80,8 @@ class Prediction:
     Pzu: np.ndarray
     Pvs: np.ndarray
     Pvu: np.ndarray
+    Pas: np.ndarray
+    Pau: np.ndarray
     Pfs: np.ndarray
     Pfu: np.ndarray
     Pts: np.ndarray
@@ -112,10 +113,13 @@ def prediction(T: float, r: int, N: int, h: float) -> Prediction:
     mask = lower >= 0
     g_z = S @ C  # C A^m B
     g_v = S[:, 1]
+    g_a = S[:, 2]
     Pzs = Ap[1:].transpose(0, 2, 1) @ C  # rows C A^i, i = 1 … N
     Pzu = np.where(mask, g_z[np.clip(lower, 0, N - 1)], 0.0)
     Pvs = Ap[1:, 1, :]
     Pvu = np.where(mask, g_v[np.clip(lower, 0, N - 1)], 0.0)
+    Pas = Ap[1:, 2, :]
+    Pau = np.where(mask, g_a[np.clip(lower, 0, N - 1)], 0.0)
     # Every control sample: p(i, s) = C A_s x_i + C B_s u_i with x_i = A^i x_k + Σ_{j<i} A^{i-1-j} B u_j.
     CAs = As.transpose(0, 2, 1) @ C  # (r, 3): C A_s
     CBs = Bs @ C  # (r,)
@@ -129,7 +133,7 @@ def prediction(T: float, r: int, N: int, h: float) -> Prediction:
     Pfu = Pfu.reshape(N * r, N)
     Pts = Ap[N][1:3]
     Ptu = (Ap[:N][::-1] @ B)[:, 1:3].T  # A^{N-1-j} B
-    return Prediction(T, r, N, h, A, B, Pzs, Pzu, Pvs, Pvu, Pfs, Pfu, Pts, Ptu, As, Bs)
+    return Prediction(T, r, N, h, A, B, Pzs, Pzu, Pvs, Pvu, Pas, Pau, Pfs, Pfu, Pts, Ptu, As, Bs)
 
 
 @dataclass(frozen=True)
@@ -140,8 +144,9 @@ class Criterion:
         formulation: ``"eq18"``, ``"eq19"`` or ``"eq20"``.
         alpha: weight of the CoM velocity (eq. 20), relative to the jerk.
         beta: weight of the distance of the ZMP to the heuristic reference, relative to the jerk.
-        constrained: the ZMP constraints apply (eq. 19, 20).
-        terminal: the CoM is at rest at the end of each horizon (eq. 19).
+        constrained: the ZMP constraints apply (eq. 19, 20); then the plan also ends at rest
+            (ċ = c̈ = 0 at its last sample), which eq. 19 needs: minimum jerk alone lets the CoM drift on
+            during the final standing.
     """
 
     formulation: str
@@ -151,10 +156,6 @@ class Criterion:
     @property
     def constrained(self) -> bool:
         return self.formulation != "eq18"
-
-    @property
-    def terminal(self) -> bool:
-        return self.formulation == "eq19"
 
     @property
     def weights(self) -> tuple[float, float]:
@@ -174,7 +175,7 @@ class ZForm:
         H: (N, N) Hessian. F: (N, 3) so that the linear term is F x − β Z_ref.
         D: (N, N) = Pzu⁻¹; first jerk u_0 = D[0, 0]·(Z_0 − Pzs[0] x).
         Mf, Ef: ZMP at every control sample Z_f = Mf Z + Ef x (rows at QP samples: unit rows).
-        Mt, Et: terminal velocity and acceleration Mt Z + Et x.
+        Mv, Ev, Ma, Ea: CoM velocity and acceleration at the QP samples, Mv Z + Ev x, Ma Z + Ea x.
         inter: indices of the rows of Mf that are not QP samples (r − 1 per QP period).
     """
 
@@ -183,8 +184,10 @@ class ZForm:
     D: np.ndarray
     Mf: np.ndarray
     Ef: np.ndarray
-    Mt: np.ndarray
-    Et: np.ndarray
+    Mv: np.ndarray
+    Ev: np.ndarray
+    Ma: np.ndarray
+    Ea: np.ndarray
     inter: np.ndarray
 
 
@@ -203,10 +206,10 @@ def z_form(pred: Prediction, alpha: float, beta: float) -> ZForm:
     nodes = np.arange(N) * r + r - 1
     Mf[nodes] = np.eye(N)  # exact unit rows at the QP samples
     Ef[nodes] = 0.0
-    Mt = pred.Ptu @ D
-    Et = pred.Pts - Mt @ pred.Pzs
+    Ma = pred.Pau @ D
+    Ea = pred.Pas - Ma @ pred.Pzs
     inter = np.setdiff1d(np.arange(N * r), nodes)
-    return ZForm(H, F, D, Mf, Ef, Mt, Et, inter)
+    return ZForm(H, F, D, Mf, Ef, Mv, Ev, Ma, Ea, inter)
 
 
 @dataclass(frozen=True, eq=False)
@@ -299,11 +302,12 @@ def whole_walk_qp(pred1: Prediction, criterion: Criterion, x0: np.ndarray, zref:
                     er.append(row[1:]), ec.append(iu[:-1] + 2 + 3 * ax + b_), ev.append(np.full(M - 1, -A[a, b_]))
             b[3 * ax + a] = A[a] @ x0[:, ax]
     Aeq = sp.csc_matrix((np.concatenate(ev), (np.concatenate(er), np.concatenate(ec))), shape=(6 * M, nv))
-    # The walk ends at rest: ċ = c̈ = 0 at the last QP sample (both axes).
-    last = [iu[-1] + 2 + 3 * ax + a for ax in (0, 1) for a in (1, 2)]
-    Aterm = sp.csc_matrix((np.ones(4), (np.arange(4), last)), shape=(4, nv))
-    Aeq = sp.vstack((Aeq, Aterm), format="csc")
-    b = np.concatenate((b, np.zeros(4)))
+    if criterion.constrained:
+        # The walk ends at rest: ċ = c̈ = 0 at the last QP sample (both axes).
+        last = [iu[-1] + 2 + 3 * ax + a for ax in (0, 1) for a in (1, 2)]
+        Aterm = sp.csc_matrix((np.ones(4), (np.arange(4), last)), shape=(4, nv))
+        Aeq = sp.vstack((Aeq, Aterm), format="csc")
+        b = np.concatenate((b, np.zeros(4)))
     # ZMP at every control sample of period j: C A_s x_j + C B_s u_j (x_0 known).
     G, hl, hu = _zmp_rows(pred1, polygons, M, x0, iu, constrained_samples) if criterion.constrained else (
         sp.csc_matrix((0, nv)), np.zeros(0), np.zeros(0))

@@ -14,17 +14,19 @@ The structured receding backend (:class:`DaqpReceding`) exploits:
 
 1. the change of variables X ↔ Z (:func:`~hwpg_cli.com.pbw.formulation.z_form`): the
    Hessian is constant, so daqp factors it **once**, and the ZMP constraints at the
-   QP samples are simple bounds;
-2. **x/y separability**: with every polygon replaced by its bounding box the QP splits
+   QP samples are simple bounds (the inner control samples: rows of a constant matrix);
+2. the unconstrained optimum Z_c = −H⁻¹(F x − β Z_ref), computed for every QP at once:
+   daqp solves for Z − Z_c with a zero linear term, so that only its bounds change from
+   one QP to the next (updating daqp's linear term costs five times more);
+3. **x/y separability**: with every polygon replaced by its bounding box the QP splits
    into two QPs of N variables with the same Hessian. If the two solutions satisfy
    the true polygons (the hull slabs of double support, turned feet) they are the
    optimum of the full QP (its feasible set is smaller and contains them); if not,
    the coupled QP of 2N variables with every edge direction of the walk as a
    constraint row (constant matrix, bounds ±∞ where a polygon lacks that edge) is
    solved instead, and used for the next QPs as long as a direction is active;
-3. **warm start by shifting the active set** one QP sample: the constraints active at
-   sample k+1 of QP k are the guess for sample k of QP k+1 (about 2 iterations per
-   QP instead of 14).
+4. **warm start by shifting the active set** one QP sample: the constraints active at
+   sample k+1 of QP k are the guess for sample k of QP k+1 (about one iteration per QP).
 
 An infeasible QP raises :class:`~hwpg_cli.errors.PlanRejected` (exit 3) naming the
 time at which the ZMP can no longer stay inside the polygons and the step there.
@@ -41,9 +43,9 @@ import numpy as np
 import scipy.linalg
 
 from hwpg_cli.com.pbw.constraints import SupportPolygons
-from hwpg_cli.com.pbw.formulation import (Criterion, Prediction, SparseQP, ZForm, eq18_law, prediction,
+from hwpg_cli.com.pbw.formulation import (Criterion, Prediction, SparseQP, eq18_law, prediction,
                                           whole_walk_qp, z_form)
-from hwpg_cli.errors import PlanRejected
+from hwpg_cli.errors import HwpgError, PlanRejected
 
 #: daqp's primal tolerance (its default 1e-6 lets the ZMP leave the polygon by 1e-6 m)
 PRIMAL_TOL = 1e-9
@@ -87,6 +89,8 @@ class Walk:
         x0: (3, 2) initial CoM state.
         M: QP periods to plan.
         every_sample: constrain the ZMP at every control sample (else only at the QP samples).
+        offset: control samples of the timeline before the first QP period (they stand still);
+            sample k of the walk is sample k + offset of the timeline.
     """
 
     pred: Prediction
@@ -96,6 +100,7 @@ class Walk:
     x0: np.ndarray
     M: int
     every_sample: bool = True
+    offset: int = 0
 
     def node_ref(self, start: int, count: int) -> np.ndarray:
         """Heuristic ZMP (count, 2) at the QP samples start+1 … start+count (sample j at control sample j·r − 1)."""
@@ -167,243 +172,390 @@ def rejected(walk: Walk, qp_start: float | None, sample: int, why: str = "") -> 
     T = walk.pred.T
     idx = walk.polygons.extended(sample + 1)[sample]
     phase = walk.polygons.polygons[idx].phase
-    planned = f" (QP planned at t = {qp_start:.3f} s)" if qp_start is not None else ""
+    planned = f" (QP planned at t = {qp_start + walk.offset * T:.3f} s)" if qp_start is not None else ""
     hint = why or ("steps too long or too quick for the horizon, or margins too large: lengthen "
                    ":singlesupporttime or :setpbwconstraint N, shorten the steps, lower :setpbwconstraint XY")
-    return PlanRejected(f"PBW: the ZMP cannot stay inside the support polygon at t = {(sample + 1) * T:.3f} s, "
+    t = (sample + walk.offset + 1) * T
+    return PlanRejected(f"PBW: the ZMP cannot stay inside the support polygon at t = {t:.3f} s, "
                         f"step {phase.step}: {phase.text}{planned} — {hint}")
 
 
 # -- the receding horizon ---------------------------------------------------------------------
 
+BIG = 1e30  # daqp's "no bound"
 
-class _Horizon:
-    """Per-QP data of the receding horizon in the Z form, for all QPs at once where possible."""
+
+class _Tables:
+    """Everything the receding QPs need, precomputed for all QP periods of the walk at once.
+
+    Horizon of QP k: QP samples k+1 … k+N (control samples (k+i)·r − 1) and, when every control
+    sample is constrained, the r − 1 control samples inside each QP period. (Constraining only the
+    first QP period's inner samples, the only ones executed, is not enough: the jerk is constant over
+    a QP period, so an inner sample that starts a new support phase ties the ZMP of the QP sample
+    before it to the new polygon; a plan that did not see that row can lead to an infeasible QP.)
+    """
 
     def __init__(self, walk: Walk):
         p, M, r, N = walk.pred, walk.M, walk.pred.r, walk.pred.N
         alpha, beta = walk.criterion.weights
-        self.walk, self.zf = walk, z_form(p, alpha, beta)
-        self.beta = beta
+        self.walk, self.M, self.N, self.r = walk, M, N, r
+        self.zf = zf = z_form(p, alpha, beta)
         samples = (M + N) * r
-        boxes = walk.polygons.boxes(samples)  # (samples, 4)
-        k = np.arange(M)[:, None]
-        self.node_f = (k + np.arange(N)[None, :]) * r + r - 1  # (M, N) control sample of each QP sample
-        nb = boxes[self.node_f]  # (M, N, 4)
-        self.lo_node = [np.ascontiguousarray(nb[:, :, 0]), np.ascontiguousarray(nb[:, :, 2])]
-        self.hi_node = [np.ascontiguousarray(nb[:, :, 1]), np.ascontiguousarray(nb[:, :, 3])]
-        self.inter = self.zf.inter if walk.every_sample else np.zeros(0, dtype=int)
-        inter_f = k * r + self.inter[None, :]  # (M, ni)
-        ib = boxes[inter_f]
-        self.lo_int = [ib[:, :, 0], ib[:, :, 2]]
-        self.hi_int = [ib[:, :, 1], ib[:, :, 3]]
-        self.Mi = self.zf.Mf[self.inter]
-        self.Ei = self.zf.Ef[self.inter]
-        ref = walk.node_ref(0, M + N)  # (M+N, 2)
+        polys = walk.polygons
+        idx = polys.extended(samples)
+        boxes = polys.boxes(samples)
+        self.node_f = (np.arange(M)[:, None] + np.arange(N)[None, :]) * r + r - 1  # (M, N)
+        inner = zf.inter if walk.every_sample else np.zeros(0, dtype=int)  # rows of Mf inside the periods
+        self.ni = inner.size
+        self.inter_f = np.arange(M)[:, None] * r + inner[None, :]  # (M, ni)
+        nb, ib = boxes[self.node_f], boxes[self.inter_f]
+        self.lo_node = [np.ascontiguousarray(nb[:, :, 2 * a]) for a in (0, 1)]
+        self.hi_node = [np.ascontiguousarray(nb[:, :, 2 * a + 1]) for a in (0, 1)]
+        self.lo_int = [ib[:, :, 2 * a] for a in (0, 1)]
+        self.hi_int = [ib[:, :, 2 * a + 1] for a in (0, 1)]
+        self.Mi, self.Ei = zf.Mf[inner], zf.Ef[inner]
+        # The unconstrained optimum Z_c = −H⁻¹(F x − β Z_ref) = Z_u(k) − G x, for every QP at once: the
+        # QP is solved for Z − Z_c, with a zero linear term (daqp then only updates its bounds).
+        Hinv = np.linalg.inv(zf.H)
+        Hinv = 0.5 * (Hinv + Hinv.T)
+        self.G = Hinv @ zf.F
+        ref = walk.node_ref(0, M + N)
         win = np.lib.stride_tricks.sliding_window_view(ref, N, axis=0)[:M]  # (M, 2, N)
-        self.mbref = [-beta * win[:, 0, :], -beta * win[:, 1, :]]
-        self.terminal = walk.criterion.terminal
-        self.u_gain = self.zf.D[0, 0]
-        self.c0 = p.Pzs[0]
+        self.zu = [np.ascontiguousarray(beta * win[:, a, :] @ Hinv) for a in (0, 1)]
+        self.final_from = M - N  # QP k >= this sees the end of the plan (rest at node M)
+        self.constrained = walk.criterion.constrained
+        # The true polygons where they are not their bounding box (coupling check).
+        isbox = np.array([q.is_box for q in polys.polygons])[idx]
+        self.nonbox_node = ~isbox[self.node_f]
+        self.nonbox_int = ~isbox[self.inter_f]
+        self.idx = idx
+        self.dirs = polys.directions()
+        if self.dirs.shape[0]:
+            db = polys.direction_bounds(self.dirs)[idx]  # (samples, d, 2)
+            self.dir_lo = np.where(np.isfinite(db[:, :, 0]), db[:, :, 0], -BIG)
+            self.dir_hi = np.where(np.isfinite(db[:, :, 1]), db[:, :, 1], BIG)
+        self.u_gain, self.c0 = zf.D[0, 0], p.Pzs[0]
+        # Both axes stacked, for the separable QPs: (M, 2, ·).
+        self.lo_node2 = np.stack(self.lo_node, axis=1)
+        self.hi_node2 = np.stack(self.hi_node, axis=1)
+        self.lo_int2 = np.ascontiguousarray(np.stack(self.lo_int, axis=1))
+        self.hi_int2 = np.ascontiguousarray(np.stack(self.hi_int, axis=1))
+        self.zu2 = np.stack(self.zu, axis=1)
+        self.MiT, self.EiT = np.ascontiguousarray(self.Mi.T), np.ascontiguousarray(self.Ei.T)
+        self.nonbox_any = self.nonbox_node.any(axis=1) | self.nonbox_int.any(axis=1)
+        self.nb_node = [np.nonzero(row)[0] for row in self.nonbox_node]
+        self.nb_int = [np.nonzero(row)[0] for row in self.nonbox_int]
+        # The edges of each polygon that are not axes (the bounding box takes care of the others).
+        extra = [[(n, b) for n, b in zip(q.normals, q.offsets) if not (n == 0.0).any()] for q in polys.polygons]
+        E2 = max(1, max(len(e) for e in extra))
+        self.xn = np.zeros((len(extra), E2, 2))
+        self.xb = np.full((len(extra), E2), np.inf)
+        for i, e in enumerate(extra):
+            for j, (n, b) in enumerate(e):
+                self.xn[i, j], self.xb[i, j] = n, b
 
-    def first_jerk(self, z0: float, x: np.ndarray) -> float:
-        return self.u_gain * (z0 - self.c0 @ x)
+    def violation(self, k: int, z0: np.ndarray, z1: np.ndarray, x: np.ndarray) -> float:
+        """Largest excursion [m] of QP k's ZMPs (x: z0, y: z1) outside the edges that are not axes."""
+        worst = -np.inf
+        sel = self.nb_node[k]
+        if sel.size:
+            pi = self.idx[self.node_f[k, sel]]
+            v = self.xn[pi, :, 0] * z0[sel, None] + self.xn[pi, :, 1] * z1[sel, None] - self.xb[pi]
+            worst = v.max()
+        sel = self.nb_int[k]
+        if sel.size:
+            p = self.Mi[sel] @ np.column_stack((z0, z1)) + self.Ei[sel] @ x
+            pi = self.idx[self.inter_f[k, sel]]
+            v = self.xn[pi, :, 0] * p[:, :1] + self.xn[pi, :, 1] * p[:, 1:] - self.xb[pi]
+            worst = max(worst, v.max())
+        return float(worst)
+
+
+class _ZModel:
+    """One daqp workspace: the horizon QP in the Z form for one axis, or for both (coupled).
+
+    Rows: bounds on the QP-sample ZMPs (N per axis) | the inner control samples of the QP periods
+    (N·(r − 1) per axis) | coupled only: every edge direction of the walk that is not an axis, at the QP
+    samples and the inner samples | final only: velocity and acceleration at every QP sample (N + N
+    per axis), the pair at the plan's end held to 0 (equality), the others free.
+    """
+
+    def __init__(self, t: _Tables, axes: tuple[int, ...], final: bool):
+        import daqp
+
+        self.t, self.axes, self.final = t, axes, final
+        N, ni, zf = t.N, t.ni, t.zf
+        na = len(axes)
+        nd = t.dirs.shape[0] if na == 2 else 0
+        n = N * na
+
+        def place(mat: np.ndarray, a: int) -> np.ndarray:
+            out = np.zeros((mat.shape[0], n))
+            out[:, a * N:(a + 1) * N] = mat
+            return out
+
+        rows = [place(t.Mi, a) for a in range(na)]
+        self.blocks: list[tuple[int, int, int]] = [(a * N, N, 1) for a in range(na)]  # (start, length, shift)
+        pos = n
+        for _ in range(na):
+            self.blocks.append((pos, ni, t.r - 1))
+            pos += ni
+        for j in range(nd):
+            d = t.dirs[j]
+            rows.append(np.hstack((d[0] * np.eye(N), d[1] * np.eye(N))))
+            rows.append(np.hstack((d[0] * t.Mi, d[1] * t.Mi)))
+            self.blocks += [(pos, N, 1), (pos + N, ni, t.r - 1)]
+            pos += N + ni
+        self.final_start = pos
+        if final:
+            for a in range(na):
+                rows += [place(zf.Mv, a), place(zf.Ma, a)]
+                self.blocks += [(pos, 2 * N, 0)]
+                pos += 2 * N
+        A = np.ascontiguousarray(np.vstack(rows)) if rows else np.zeros((0, n))
+        self.m = pos
+        H = zf.H if na == 1 else scipy.linalg.block_diag(zf.H, zf.H)
+        self.model = daqp.Model()
+        self.model.settings = {"primal_tol": PRIMAL_TOL}
+        self.sense = np.zeros(pos, dtype=np.int32)
+        self.lo, self.hi = np.full(pos, -BIG), np.full(pos, BIG)
+        flag, _ = self.model.setup(H, np.zeros(n), A, self.hi, self.lo, self.sense)
+        if flag < 0:
+            raise RuntimeError(f"daqp setup failed ({flag})")
+        self.model.settings = {"primal_tol": PRIMAL_TOL}
+        self.nd = nd
+
+    def fill(self, k: int, x: np.ndarray) -> np.ndarray:
+        """Bounds of QP k, from the state x (3, 2), on Z − Z_c; returns the unconstrained optimum Z_c."""
+        t, N, ni = self.t, self.t.N, self.t.ni
+        lo, hi = self.lo, self.hi
+        zc = {a: t.zu[a][k] - t.G @ x[:, a] for a in self.axes}
+        pos = 0
+        for a in self.axes:
+            lo[pos:pos + N], hi[pos:pos + N] = t.lo_node[a][k] - zc[a], t.hi_node[a][k] - zc[a]
+            pos += N
+        for a in self.axes:
+            if ni:
+                off = t.Mi @ zc[a] + t.Ei @ x[:, a]
+                lo[pos:pos + ni], hi[pos:pos + ni] = t.lo_int[a][k] - off, t.hi_int[a][k] - off
+            pos += ni
+        for j in range(self.nd):
+            d = t.dirs[j]
+            zd = d[0] * zc[0] + d[1] * zc[1]
+            lo[pos:pos + N], hi[pos:pos + N] = t.dir_lo[t.node_f[k], j] - zd, t.dir_hi[t.node_f[k], j] - zd
+            pos += N
+            if ni:
+                off = t.Mi @ zd + t.Ei @ (d[0] * x[:, 0] + d[1] * x[:, 1])
+                lo[pos:pos + ni] = t.dir_lo[t.inter_f[k], j] - off
+                hi[pos:pos + ni] = t.dir_hi[t.inter_f[k], j] - off
+            pos += ni
+        if self.final:
+            jj = t.M - k - 1  # the plan's last QP sample, in this horizon
+            self.sense[pos:] = 0
+            lo[pos:], hi[pos:] = -BIG, BIG
+            for a in self.axes:
+                for Mr, E in ((t.zf.Mv, t.zf.Ev), (t.zf.Ma, t.zf.Ea)):
+                    v = -(Mr[jj] @ zc[a] + E[jj] @ x[:, a])
+                    lo[pos + jj] = hi[pos + jj] = v
+                    self.sense[pos + jj] = 5
+                    pos += N
+        return np.concatenate([zc[a] for a in self.axes]) if len(self.axes) > 1 else zc[self.axes[0]]
+
+    def solve(self, zc: np.ndarray):
+        """Solve QP k (after :meth:`fill`): returns Z, exit flag, multipliers, iterations."""
+        m = self.model
+        m.update(bupper=self.hi, blower=self.lo, sense=self.sense)
+        z, _, flag, info = m.solve()
+        it = info["iterations"]
+        if flag < 0:  # cycling, a bad guessed working set, iteration limit, or infeasible: again, cold
+            cold = np.where(self.sense == 5, 5, 0).astype(np.int32)
+            m.update(bupper=self.hi, blower=self.lo, sense=cold)
+            z, _, flag, info = m.solve()
+            it += info["iterations"]
+        return z + zc, flag, info["lam"], it
+
+    def shift(self, lam: np.ndarray) -> None:
+        """The next QP's working set: this one's, one QP sample earlier."""
+        act = np.where(lam > 0, 1, np.where(lam < 0, 3, 0)).astype(np.int32)
+        self.set_shifted(act)
+
+    def set_shifted(self, act: np.ndarray) -> None:
+        s = self.sense
+        for start, length, step in self.blocks:
+            if not length:
+                continue
+            if step:
+                s[start:start + length - step] = act[start + step:start + length]
+                s[start + length - step:start + length] = 0
+            else:
+                s[start:start + length] = 0
+
+    def active_dirs(self, lam: np.ndarray) -> int:
+        N, ni, na = self.t.N, self.t.ni, len(self.axes)
+        start = na * (N + ni)
+        return int(np.count_nonzero(lam[start:start + self.nd * (N + ni)]))
+
+    def active_zmp(self, lam: np.ndarray) -> int:
+        return int(np.count_nonzero(lam[: self.final_start]))
+
+
+class _AxisPair:
+    """The two separable QPs (x and y: same Hessian, one daqp workspace each), filled together.
+
+    Rows per axis: bounds on the QP-sample ZMPs (N) | the inner control samples (N·(r − 1)) | final
+    only: velocity and acceleration at every QP sample (N + N), the pair at the plan's end held to 0.
+    """
+
+    def __init__(self, t: _Tables, final: bool):
+        import daqp
+
+        self.t, self.final = t, final
+        N, zf = t.N, t.zf
+        rows = [t.Mi] + ([zf.Mv, zf.Ma] if final else [])
+        A = np.ascontiguousarray(np.vstack(rows))
+        self.m = m = N + A.shape[0]
+        self.lo, self.hi = np.full((2, m), -BIG), np.full((2, m), BIG)
+        self.sense = np.zeros((2, m), dtype=np.int32)
+        self.models = []
+        for a in (0, 1):
+            mod = daqp.Model()
+            mod.settings = {"primal_tol": PRIMAL_TOL}
+            flag, _ = mod.setup(zf.H, np.zeros(N), A, self.hi[a], self.lo[a], self.sense[a])
+            if flag < 0:
+                raise RuntimeError(f"daqp setup failed ({flag})")
+            mod.settings = {"primal_tol": PRIMAL_TOL}  # again: daqp < 0.11 resets them in setup()
+            self.models.append(mod)
+        self.zc = np.zeros((2, N))
+
+    def fill(self, k: int, x: np.ndarray) -> None:
+        """Bounds of QP k (both axes) on Z − Z_c, Z_c the unconstrained optimum."""
+        t, N, ni = self.t, self.t.N, self.t.ni
+        zc = self.zc
+        np.subtract(t.zu2[k], (t.G @ x).T, out=zc)
+        np.subtract(t.lo_node2[k], zc, out=self.lo[:, :N])
+        np.subtract(t.hi_node2[k], zc, out=self.hi[:, :N])
+        if ni:
+            off = zc @ t.MiT + x.T @ t.EiT
+            np.subtract(t.lo_int2[k], off, out=self.lo[:, N:N + ni])
+            np.subtract(t.hi_int2[k], off, out=self.hi[:, N:N + ni])
+        if self.final:
+            jj = t.M - k - 1  # the plan's last QP sample, in this horizon
+            base = N + ni
+            self.sense[:, base:] = 0
+            self.lo[:, base:], self.hi[:, base:] = -BIG, BIG
+            for r0, Mr, E in ((base, t.zf.Mv, t.zf.Ev), (base + N, t.zf.Ma, t.zf.Ea)):
+                v = -(zc @ Mr[jj] + E[jj] @ x)
+                self.lo[:, r0 + jj] = v
+                self.hi[:, r0 + jj] = v
+                self.sense[:, r0 + jj] = 5
+
+    def solve(self, a: int):
+        """Solve axis a (after :meth:`fill`): Z, exit flag, multipliers, iterations."""
+        m = self.models[a]
+        m.update(bupper=self.hi[a], blower=self.lo[a], sense=self.sense[a])
+        z, _, flag, info = m.solve()
+        it = info["iterations"]
+        if flag < 0:  # cycling, a bad guessed working set, iteration limit, or infeasible: again, cold
+            cold = np.where(self.sense[a] == 5, 5, 0).astype(np.int32)
+            m.update(bupper=self.hi[a], blower=self.lo[a], sense=cold)
+            z, _, flag, info = m.solve()
+            it += info["iterations"]
+        z += self.zc[a]
+        return z, flag, info["lam"], it
+
+    def shift(self, lams: np.ndarray) -> None:
+        """Next QP's working sets: these, one QP sample earlier."""
+        N, ni, r = self.t.N, self.t.ni, self.t.r
+        act = (lams > 0).astype(np.int32)
+        act[lams < 0] = 3
+        s = self.sense
+        s[:, :N - 1] = act[:, 1:N]
+        s[:, N - 1] = 0
+        if ni:
+            s[:, N:N + ni - (r - 1)] = act[:, N + r - 1:N + ni]
+            s[:, N + ni - (r - 1):N + ni] = 0
+        s[:, N + ni:] = 0
 
 
 class DaqpReceding:
     """The structured receding horizon on daqp (see the module docstring)."""
 
     def __init__(self, walk: Walk):
-        import daqp
-
-        self.daqp = daqp
         self.walk = walk
-        self.h = _Horizon(walk)
-        self.N, self.ni = walk.pred.N, self.h.inter.size
-        self.models = [self._axis_model() for _ in range(2)]
-        self.sense = [np.zeros(self.N + self.ni + 2 * self.h.terminal, dtype=np.int32) for _ in range(2)]
-        for s in self.sense:
-            s[self.N + self.ni:] = 5
-        self.dirs = walk.polygons.directions()
-        self.coupled = None  # built when first needed
-        self.sticky = False
+        self.t = _Tables(walk)
+        self.models: dict[bool, _ZModel] = {}
+        self.pairs: dict[bool, _AxisPair] = {}
 
-    # -- models ---------------------------------------------------------------------------------
-    def _new_model(self):
-        m = self.daqp.Model()
-        m.settings = {"primal_tol": PRIMAL_TOL}
+    def model(self, final: bool) -> _ZModel:
+        """The coupled (x and y together) model, built when first needed."""
+        m = self.models.get(final)
+        if m is None:
+            m = self.models[final] = _ZModel(self.t, (0, 1), final)
         return m
 
-    def _axis_model(self):
-        h, N = self.h, self.walk.pred.N
-        rows = [h.Mi] + ([h.zf.Mt] if h.terminal else [])
-        A = np.ascontiguousarray(np.vstack(rows)) if rows else np.zeros((0, N))
-        m = self._new_model()
-        nrow = N + A.shape[0]
-        sense = np.zeros(nrow, dtype=np.int32)
-        if h.terminal:
-            sense[-2:] = 5
-        flag, _ = m.setup(h.zf.H, np.zeros(N), A, np.full(nrow, 1e9), np.full(nrow, -1e9), sense)
-        if flag < 0:
-            raise RuntimeError(f"daqp setup failed ({flag})")
-        return m
-
-    def _coupled_model(self):
-        h, N, ni = self.h, self.N, self.ni
-        walk, r = self.walk, self.walk.pred.r
-        z = np.zeros
-        blocks = [np.hstack((h.Mi, z((ni, N)))), np.hstack((z((ni, N)), h.Mi))]
-        # Direction rows at every constrained control sample of the horizon.
-        rows_f = np.arange(N * r) if walk.every_sample else np.arange(N) * r + r - 1
-        Mf = h.zf.Mf[rows_f]
-        self.dir_rows_f = rows_f
-        for d in self.dirs:
-            blocks.append(np.hstack((d[0] * Mf, d[1] * Mf)))
-        if h.terminal:
-            blocks.append(np.hstack((h.zf.Mt, z((2, N)))))
-            blocks.append(np.hstack((z((2, N)), h.zf.Mt)))
-        A = np.ascontiguousarray(np.vstack(blocks))
-        H2 = scipy.linalg.block_diag(h.zf.H, h.zf.H)
-        m = self._new_model()
-        nrow = 2 * N + A.shape[0]
-        sense = np.zeros(nrow, dtype=np.int32)
-        if h.terminal:
-            sense[-4:] = 5
-        flag, _ = m.setup(H2, np.zeros(2 * N), A, np.full(nrow, 1e9), np.full(nrow, -1e9), sense)
-        if flag < 0:
-            raise RuntimeError(f"daqp setup failed ({flag})")
-        self.csense = sense
-        pb = walk.polygons.direction_bounds(self.dirs)  # (P, d, 2)
-        samples = (walk.M + N) * r
-        self.dir_lo = pb[:, :, 0][walk.polygons.extended(samples)]  # (samples, d)
-        self.dir_hi = pb[:, :, 1][walk.polygons.extended(samples)]
-        return m
-
-    # -- one QP ---------------------------------------------------------------------------------
-    def _axis_bounds(self, k: int, ax: int, xa: np.ndarray):
-        h = self.h
-        off = h.Ei @ xa
-        lo = [h.lo_node[ax][k], h.lo_int[ax][k] - off]
-        hi = [h.hi_node[ax][k], h.hi_int[ax][k] - off]
-        if h.terminal:
-            t = -(h.zf.Et @ xa)
-            lo.append(t), hi.append(t)
-        return np.concatenate(lo), np.concatenate(hi)
-
-    def _solve(self, model, f, lo, hi, sense, k):
-        model.update(f=f, bupper=hi, blower=lo, sense=sense)
-        z, _, flag, info = model.solve()
-        it = info["iterations"]
-        if flag < 0 and flag != -1:  # cycling, bad working set, iteration limit: retry cold
-            cold = np.where(sense == 5, 5, 0).astype(np.int32)
-            model.update(f=f, bupper=hi, blower=lo, sense=cold)
-            z, _, flag, info = model.solve()
-            it += info["iterations"]
-        return z, flag, info["lam"], it
-
-    @staticmethod
-    def _shift(sense: np.ndarray, lam: np.ndarray, blocks: list[tuple[int, int, int]]) -> None:
-        """Next QP's working set: each block (start, length, step) moves ``step`` rows earlier."""
-        act = np.where(lam > 0, 1, np.where(lam < 0, 3, 0)).astype(np.int32)
-        for start, length, step in blocks:
-            seg = act[start:start + length]
-            out = sense[start:start + length]
-            out[: length - step] = seg[step:]
-            out[length - step:] = 0
+    def pair(self, final: bool) -> _AxisPair:
+        p = self.pairs.get(final)
+        if p is None:
+            p = self.pairs[final] = _AxisPair(self.t, final)
+            if final and False in self.pairs:  # start from the main pair's working sets
+                prev = self.pairs[False]
+                p.sense[:, : prev.m] = prev.sense
+        return p
 
     def run(self) -> tuple[np.ndarray, SolveStats]:
-        walk, h = self.walk, self.h
-        p, M, N, ni, r = walk.pred, walk.M, self.N, self.ni, walk.pred.r
+        walk, t = self.walk, self.t
+        p, M, N, ni = walk.pred, walk.M, t.N, t.ni
         A, B = p.A, p.B
         stats = SolveStats("daqp", "receding")
         active = np.zeros(M, dtype=np.int32)
-        x = walk.x0.copy()  # (3, 2)
+        x = walk.x0.copy()
         jerks = np.empty((M, 2))
-        blocks = [(0, N, 1), (N, ni, r - 1)]
-        F = h.zf.F
+        sticky = False
+        coupling = t.dirs.shape[0] > 0
         for k in range(M):
-            z2 = None
-            if not self.sticky:
-                zs, lams = [], []
-                for ax in range(2):
-                    xa = x[:, ax]
-                    f = F @ xa + h.mbref[ax][k]
-                    lo, hi = self._axis_bounds(k, ax, xa)
-                    z, flag, lam, it = self._solve(self.models[ax], f, lo, hi, self.sense[ax], k)
-                    stats.qps += 1
-                    stats.iterations += it
-                    if flag < 0:
-                        raise self._infeasible(k, x)
-                    zs.append(z), lams.append(lam)
-                if self.dirs.shape[0]:
-                    zfine = np.column_stack([h.zf.Mf @ zs[a] + h.zf.Ef @ x[:, a] for a in range(2)])
-                    start = k * r
-                    if walk.every_sample:
-                        viol = walk.polygons.violation(zfine, start)
-                    else:
-                        sel = np.arange(N) * r + r - 1
-                        viol = _violation_at(walk.polygons, zfine[sel], start + sel)
-                    if viol.max() > COUPLING_TOL:
-                        z2 = "coupled"
-                if z2 is None:
-                    for ax in range(2):
-                        self._shift(self.sense[ax], lams[ax], blocks)
-                        jerks[k, ax] = h.first_jerk(zs[ax][0], x[:, ax])
-                        active[k] += int(np.count_nonzero(lams[ax][: N + ni]))
-            if self.sticky or z2 is not None:
-                z, lam = self._solve_coupled(k, x, stats)
-                for ax in range(2):
-                    jerks[k, ax] = h.first_jerk(z[ax * N], x[:, ax])
-                nd = self.dirs.shape[0] * self.dir_rows_f.size
-                active[k] = int(np.count_nonzero(lam[: 2 * N + 2 * ni + nd]))
-                dir_act = np.count_nonzero(lam[2 * N + 2 * ni: 2 * N + 2 * ni + nd])
-                self.sticky = dir_act > 0
-                # keep the separable models' working sets in step (shift their last guess)
-                for ax in range(2):
-                    s = self.sense[ax]
-                    s[:N - 1], s[N - 1] = s[1:N].copy(), 0
-                    if ni:
-                        s[N:N + ni - (r - 1)], s[N + ni - (r - 1):N + ni] = s[N + r - 1:N + ni].copy(), 0
-            x = A @ x + np.outer(B, jerks[k])
+            final = k >= t.final_from
+            coupled = sticky
+            if not coupled:
+                pair = self.pair(final)
+                pair.fill(k, x)
+                z0, flag0, lam0, it0 = pair.solve(0)
+                z1, flag1, lam1, it1 = pair.solve(1)
+                stats.qps += 2
+                stats.iterations += it0 + it1
+                if flag0 < 0 or flag1 < 0:
+                    raise self._infeasible(k, x)
+                if coupling and t.nonbox_any[k] and t.violation(k, z0, z1, x) > COUPLING_TOL:
+                    coupled = True
+                else:
+                    lams = np.vstack((lam0, lam1))
+                    pair.shift(lams)
+                    jerks[k, 0] = t.u_gain * (z0[0] - t.c0 @ x[:, 0])
+                    jerks[k, 1] = t.u_gain * (z1[0] - t.c0 @ x[:, 1])
+                    active[k] = np.count_nonzero(lams[:, : N + ni])
+            if coupled:
+                m = self.model(final)
+                if not sticky:  # start from the separable working sets (bounds)
+                    pair = self.pair(final)
+                    m.sense[:N], m.sense[N:2 * N] = pair.sense[0, :N], pair.sense[1, :N]
+                z, flag, lam, it = m.solve(m.fill(k, x))
+                stats.qps += 1
+                stats.coupled += 1
+                stats.iterations += it
+                if flag < 0:
+                    raise self._infeasible(k, x)
+                m.shift(lam)
+                jerks[k, 0] = t.u_gain * (z[0] - t.c0 @ x[:, 0])
+                jerks[k, 1] = t.u_gain * (z[N] - t.c0 @ x[:, 1])
+                pair = self.pair(final)
+                lam2 = np.zeros((2, pair.m))
+                lam2[0, :N], lam2[1, :N] = lam[:N], lam[N:2 * N]
+                lam2[0, N:N + ni], lam2[1, N:N + ni] = lam[2 * N:2 * N + ni], lam[2 * N + ni:2 * N + 2 * ni]
+                pair.shift(lam2)
+                active[k] = m.active_zmp(lam)
+                sticky = m.active_dirs(lam) > 0
+            x = A @ x + B[:, None] * jerks[k]
         stats.active = active
         return jerks, stats
-
-    def _solve_coupled(self, k: int, x: np.ndarray, stats: SolveStats):
-        h, N, ni, r = self.h, self.N, self.ni, self.walk.pred.r
-        if self.coupled is None:
-            self.coupled = self._coupled_model()
-        F = h.zf.F
-        f = np.concatenate([F @ x[:, a] + h.mbref[a][k] for a in range(2)])
-        lo_b = np.concatenate((h.lo_node[0][k], h.lo_node[1][k]))
-        hi_b = np.concatenate((h.hi_node[0][k], h.hi_node[1][k]))
-        lo, hi = [lo_b], [hi_b]
-        for a in range(2):
-            off = h.Ei @ x[:, a]
-            lo.append(h.lo_int[a][k] - off), hi.append(h.hi_int[a][k] - off)
-        fine = k * r + self.dir_rows_f
-        Ef = h.zf.Ef[self.dir_rows_f]
-        for j, d in enumerate(self.dirs):
-            off = Ef @ (d[0] * x[:, 0] + d[1] * x[:, 1])
-            lo.append(self.dir_lo[fine, j] - off), hi.append(self.dir_hi[fine, j] - off)
-        if h.terminal:
-            for a in range(2):
-                t = -(h.zf.Et @ x[:, a])
-                lo.append(t), hi.append(t)
-        lo, hi = np.concatenate(lo), np.concatenate(hi)
-        z, flag, lam, it = self._solve(self.coupled, f, lo, hi, self.csense, k)
-        stats.qps += 1
-        stats.coupled += 1
-        stats.iterations += it
-        if flag < 0:
-            raise self._infeasible(k, x)
-        nd = self.dirs.shape[0] * self.dir_rows_f.size
-        nf = self.dir_rows_f.size
-        step = r if self.walk.every_sample else 1
-        blocks = [(0, N, 1), (N, N, 1), (2 * N, ni, r - 1), (2 * N + ni, ni, r - 1)]
-        blocks += [(2 * N + 2 * ni + j * nf, nf, step) for j in range(self.dirs.shape[0])]
-        self._shift(self.csense, lam, blocks)
-        assert nd == nf * self.dirs.shape[0]
-        return z, lam
 
     # -- infeasibility --------------------------------------------------------------------------
     def _infeasible(self, k: int, x: np.ndarray) -> PlanRejected:
@@ -411,79 +563,74 @@ class DaqpReceding:
         walk = self.walk
         sample = first_infeasible_sample(walk, k, x)
         if sample is None:
-            return rejected(walk, k * walk.pred.Tqp, min(k * walk.pred.r + walk.pred.N * walk.pred.r - 1,
-                                                         walk.polygons.index.shape[0] - 1),
-                            "the CoM cannot come to rest by the end of the horizon (eq. 19's terminal condition)")
+            return rejected(walk, k * walk.pred.Tqp, walk.M * walk.pred.r - 1,
+                            "the CoM cannot come to rest at the end of the plan")
         return rejected(walk, k * walk.pred.Tqp, sample)
-
-
-def _violation_at(polys: SupportPolygons, zmp: np.ndarray, samples: np.ndarray) -> np.ndarray:
-    idx = polys.extended(int(samples.max()) + 1)[samples]
-    out = np.empty(zmp.shape[0])
-    for i, poly in enumerate(polys.polygons):
-        sel = idx == i
-        if sel.any():
-            out[sel] = poly.violation(zmp[sel])
-    return out
 
 
 # -- generic dense form of one horizon QP (comparison backends, infeasibility search) ------------
 
 
-def coupled_qp(walk: Walk, k: int, x: np.ndarray, upto: int | None = None, terminal: bool | None = None):
+def coupled_qp(walk: Walk, k: int, x: np.ndarray, upto: int | None = None, rest: bool = True):
     """The horizon QP of QP period k in the Z form, x and y together, every polygon edge as a row.
 
-    Returns (H, f, G, lo, hi, Aeq, beq): min ½zᵀHz + fᵀz s.t. lo ≤ G z ≤ hi, Aeq z = beq.
-    ``upto``: only the first ``upto`` QP periods are constrained (infeasibility search).
+    The same QP as :class:`DaqpReceding` solves, written plainly (for the generic backends and the
+    infeasibility search). Returns (H, f, G, hi, Aeq, beq): min ½zᵀHz + fᵀz s.t. G z ≤ hi, Aeq z = beq.
+    ``upto``: only the first ``upto`` QP samples are constrained; ``rest``: with the rest condition.
     """
-    p, N, r = walk.pred, walk.pred.N, walk.pred.r
+    p, N, r, M = walk.pred, walk.pred.N, walk.pred.r, walk.M
     alpha, beta = walk.criterion.weights
     zf = z_form(p, alpha, beta)
     H = scipy.linalg.block_diag(zf.H, zf.H)
     ref = walk.node_ref(k, N)
     f = np.concatenate([zf.F @ x[:, a] - beta * ref[:, a] for a in range(2)])
-    rows_f = np.arange(N * r) if walk.every_sample else np.arange(N) * r + r - 1
-    if upto is not None:
-        rows_f = rows_f[rows_f < upto * r]
-    samples = k * r + rows_f
-    idx = walk.polygons.extended(int(samples.max()) + 1 if samples.size else 1)
-    G, lo, hi = [], [], []
-    for i_row, s in zip(rows_f, samples):
-        poly = walk.polygons.polygons[idx[s]]
-        for n, b in zip(poly.normals, poly.offsets):
-            G.append(np.concatenate((n[0] * zf.Mf[i_row], n[1] * zf.Mf[i_row])))
-            hi.append(b - n @ np.array([zf.Ef[i_row] @ x[:, 0], zf.Ef[i_row] @ x[:, 1]]))
-            lo.append(-np.inf)
-    G = np.array(G).reshape(-1, 2 * N)
-    use_term = walk.criterion.terminal if terminal is None else terminal
-    if use_term:
-        Z = np.zeros((2, N))
-        Aeq = np.vstack((np.hstack((zf.Mt, Z)), np.hstack((Z, zf.Mt))))
-        beq = np.concatenate((-(zf.Et @ x[:, 0]), -(zf.Et @ x[:, 1])))
-    else:
-        Aeq, beq = np.zeros((0, 2 * N)), np.zeros(0)
-    return H, f, G, np.array(lo), np.array(hi), Aeq, beq
+    n_nodes = N if upto is None else upto
+    fine_rows = np.arange(n_nodes * r) if walk.every_sample else np.arange(n_nodes) * r + r - 1
+    samples = k * r + fine_rows
+    polys = walk.polygons
+    pi = polys.extended(int(samples.max()) + 1 if samples.size else 1)[samples]
+    E = max(q.normals.shape[0] for q in polys.polygons)
+    nrm = np.zeros((len(polys.polygons), E, 2))
+    off = np.full((len(polys.polygons), E), np.inf)
+    for i, q in enumerate(polys.polygons):
+        nrm[i, : q.normals.shape[0]], off[i, : q.offsets.shape[0]] = q.normals, q.offsets
+    n_r, b_r = nrm[pi], off[pi]  # (R, E, 2), (R, E)
+    Mf, ex = zf.Mf[fine_rows], zf.Ef[fine_rows] @ x  # (R, N), (R, 2)
+    G = np.concatenate((n_r[:, :, :1] * Mf[:, None, :], n_r[:, :, 1:] * Mf[:, None, :]), axis=2)
+    hi = b_r - np.einsum("red,rd->re", n_r, ex)
+    keep = np.isfinite(b_r).ravel()
+    G, hi = G.reshape(-1, 2 * N)[keep], hi.ravel()[keep]
+    Aeq, beq = np.zeros((0, 2 * N)), np.zeros(0)
+    if rest and walk.criterion.constrained and k >= M - N:
+        jj = M - k - 1
+        Z = np.zeros(N)
+        Aeq = np.array([np.concatenate((zf.Mv[jj], Z)), np.concatenate((zf.Ma[jj], Z)),
+                        np.concatenate((Z, zf.Mv[jj])), np.concatenate((Z, zf.Ma[jj]))])
+        beq = -np.array([zf.Ev[jj] @ x[:, 0], zf.Ea[jj] @ x[:, 0], zf.Ev[jj] @ x[:, 1], zf.Ea[jj] @ x[:, 1]])
+    return H, f, G, hi, Aeq, beq
 
 
-def _feasible(walk: Walk, k: int, x: np.ndarray, upto: int, terminal: bool) -> bool:
+def _feasible(walk: Walk, k: int, x: np.ndarray, upto: int, rest: bool) -> bool:
     import daqp
 
-    H, f, G, lo, hi, Aeq, beq = coupled_qp(walk, k, x, upto, terminal)
+    H, f, G, hi, Aeq, beq = coupled_qp(walk, k, x, upto, rest)
     A = np.vstack((G, Aeq))
     bu = np.concatenate((hi, beq))
-    bl = np.concatenate((np.full(hi.size, -1e30), beq))
+    bl = np.concatenate((np.full(hi.size, -BIG), beq))
     sense = np.concatenate((np.zeros(hi.size, dtype=np.int32), np.full(beq.size, 5, dtype=np.int32)))
     _, _, flag, _ = daqp.solve(H, f, A, bu, bl, sense, primal_tol=PRIMAL_TOL)
     return flag >= 0
 
 
 def first_infeasible_sample(walk: Walk, k: int, x: np.ndarray) -> int | None:
-    """The first control sample (walk index) whose constraint makes QP k infeasible, or None if only
-    the terminal condition does (bisection on the number of constrained QP periods)."""
+    """The first control sample (of the walk) whose constraint makes QP k infeasible, or None when
+    only the rest condition at the end of the plan does (bisection on the constrained QP samples)."""
     N, r = walk.pred.N, walk.pred.r
     if _feasible(walk, k, x, N, False):
         return None
-    lo, hi = 0, N  # feasible with lo periods constrained, infeasible with hi
+    if not _feasible(walk, k, x, 0, False):
+        return k * r
+    lo, hi = 0, N  # feasible with lo QP samples constrained, infeasible with hi
     while hi - lo > 1:
         mid = (lo + hi) // 2
         if _feasible(walk, k, x, mid, False):
@@ -506,10 +653,13 @@ def _generic_receding(name: str, solve_one) -> Callable[[Walk], tuple[np.ndarray
         jerks = np.empty((M, 2))
         state: dict = {}
         for k in range(M):
-            H, f, G, lo, hi, Aeq, beq = coupled_qp(walk, k, x)
-            z, it = solve_one(state, H, f, G, lo, hi, Aeq, beq)
+            H, f, G, hi, Aeq, beq = coupled_qp(walk, k, x)
+            z, it = solve_one(state, H, f, G, hi, Aeq, beq)
             if z is None:
-                raise rejected(walk, k * p.Tqp, k * p.r + p.r - 1)
+                if first_infeasible_sample(walk, k, x) is not None or not _feasible(walk, k, x, N, True):
+                    raise DaqpReceding(walk)._infeasible(k, x)
+                raise HwpgError(f"PBW: the solver {name} failed on the QP at t = {(k + walk.offset) * p.Tqp:.3f} s "
+                                f"(a feasible QP): choose another with :setpbwparameters SOLVER")
             stats.qps += 1
             stats.iterations += it
             for a in range(2):
@@ -519,7 +669,7 @@ def _generic_receding(name: str, solve_one) -> Callable[[Walk], tuple[np.ndarray
     return run
 
 
-def _quadprog_one(state, H, f, G, lo, hi, Aeq, beq):
+def _quadprog_one(state, H, f, G, hi, Aeq, beq):
     import quadprog
 
     if "Rinv" not in state:
@@ -534,26 +684,26 @@ def _quadprog_one(state, H, f, G, lo, hi, Aeq, beq):
     return z[0], int(z[3][0])
 
 
-def _proxsuite_one(state, H, f, G, lo, hi, Aeq, beq):
+def _proxsuite_one(state, H, f, G, hi, Aeq, beq):
     import proxsuite
 
     n, m, me = H.shape[0], G.shape[0], Aeq.shape[0]
     qp = state.get("qp")
-    if qp is None or state["m"] != m:
+    lo = np.full(m, -1e20)
+    if qp is None or state["m"] != (m, me):  # the number of rows changed: a new workspace, cold
         qp = proxsuite.proxqp.dense.QP(n, me, m)
-        qp.settings.eps_abs = 1e-9
-        qp.settings.check_duality_gap = True
-        qp.init(H, f, Aeq if me else None, beq if me else None, G, np.full(m, -1e20), hi)
-        state["qp"], state["m"] = qp, m
-        fresh = True
-    else:
-        qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
-        qp.update(g=f, C=G, u=hi, b=beq if me else None)
-        fresh = False
-    qp.solve()
+        qp.settings.eps_abs = 1e-8
+        qp.settings.check_duality_gap = True  # PITFALLS: else a warm start may return the old solution
+        qp.init(H, f, Aeq if me else None, beq if me else None, G, lo, hi)
+        qp.solve()
+        state["qp"], state["m"] = qp, (m, me)
+    else:  # warm start from the previous result (copied: update() zeroes qp.results)
+        x, y, z = qp.results.x.copy(), qp.results.y.copy(), qp.results.z.copy()
+        qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START
+        qp.update(H=None, g=f, A=Aeq if me else None, b=beq if me else None, C=G, l=lo, u=hi)
+        qp.solve(x, y, z)
     if qp.results.info.status != proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED:
         return None, 0
-    del fresh
     return qp.results.x.copy(), int(qp.results.info.iter)
 
 
@@ -631,7 +781,7 @@ def _piqp(qp: SparseQP):
     import piqp
 
     s = piqp.SparseSolver()
-    s.settings.eps_abs = 1e-10
+    s.settings.eps_abs = 1e-9
     s.settings.eps_rel = 1e-10
     s.setup(qp.P, qp.c, qp.A, qp.b, qp.G, qp.hl, qp.hu)
     status = s.solve()
@@ -676,7 +826,8 @@ def _proxsuite_sparse(qp: SparseQP):
 
     n, me, m = qp.P.shape[0], qp.A.shape[0], qp.G.shape[0]
     s = proxsuite.proxqp.sparse.QP(n, me, m)
-    s.settings.eps_abs = 1e-9
+    s.settings.eps_abs = 1e-8
+    s.settings.max_iter = 20000
     lo = np.where(np.isfinite(qp.hl), qp.hl, -1e20)
     hi = np.where(np.isfinite(qp.hu), qp.hu, 1e20)
     s.init(qp.P, qp.c, qp.A, qp.b, qp.G, lo, hi)

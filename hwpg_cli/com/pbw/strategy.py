@@ -10,7 +10,7 @@ is drawn toward (β) to ``/zmp/heuristic``, the polygons to ``/pbw/…``.
 Commands:
 
 - ``:setpbwconstraint XY mx my | T t | N n`` (jrl-walkgen's): total margins on the
-  sole, period of the QP and its constraints, horizon in QP periods.
+  sole, the QP period (the jerk is held constant over it), the horizon in QP periods.
 - ``:setpbwparameters FORMULATION eq18|eq19|eq20 | WEIGHTS α β | HORIZON receding|whole
   | SOLVER name | SAMPLES control|qp`` (hwpg's): see ``docs/pbw.md``.
 """
@@ -36,7 +36,7 @@ DEFAULT_MARGINS = (0.04, 0.04)
 DEFAULT_T = 0.02
 DEFAULT_N = 75
 #: eq. 20's weights relative to the jerk's (1): see docs/pbw.md for how they were chosen
-DEFAULT_ALPHA = 1.0
+DEFAULT_ALPHA = 200.0
 DEFAULT_BETA = 1000.0
 FORMULATIONS = ("eq18", "eq19", "eq20")
 HORIZONS = ("receding", "whole")
@@ -60,16 +60,15 @@ def _number(cmd: str, key: str, text: str, loc: Location, *, minimum: float | No
     return v
 
 
-#: keyword → (number of values, parser(values, loc) → stored tuple)
+#: keyword → (number of values, parser(text, loc) of one value)
 def _constraint_keys():
     c = "setpbwconstraint"
     return {
-        "XY": (2, lambda v, loc: tuple(_number(c, "XY", t, loc, minimum=0.0, what="total margins mx my ≥ 0 [m]")
-                                       for t in v)),
-        "T": (1, lambda v, loc: (_number(c, "T", v[0], loc, positive=True,
-                                         what="a QP period > 0 [s], a multiple of :samplingperiod"),)),
-        "N": (1, lambda v, loc: (_number(c, "N", v[0], loc, minimum=1, integer=True,
-                                         what=f"a horizon of 1 to {MAX_N} QP periods"),)),
+        "XY": (2, lambda t, loc: _number(c, "XY", t, loc, minimum=0.0, what="total margins mx my ≥ 0 [m]")),
+        "T": (1, lambda t, loc: _number(c, "T", t, loc, positive=True,
+                                        what="a QP period > 0 [s], a multiple of :samplingperiod")),
+        "N": (1, lambda t, loc: _number(c, "N", t, loc, minimum=1, integer=True,
+                                        what=f"a horizon of 1 to {MAX_N} QP periods")),
     }
 
 
@@ -77,27 +76,24 @@ def _parameter_keys():
     c = "setpbwparameters"
 
     def word(key, choices):
-        def parse(v, loc):
-            w = v[0].lower()
-            if w not in choices:
-                raise loc.error(f":{c} {key}: unknown value {v[0]!r} (expected one of {', '.join(choices)})")
-            return (w,)
+        def parse(t, loc):
+            if t.lower() not in choices:
+                raise loc.error(f":{c} {key}: unknown value {t!r} (expected one of {', '.join(choices)})")
+            return t.lower()
         return parse
 
-    def solver(v, loc):
+    def solver(t, loc):
         from hwpg_cli.com.pbw.solvers import backend_names
 
         names = ["auto"] + backend_names()
-        w = v[0].lower()
-        if w not in names:
-            raise loc.error(f":{c} SOLVER: unknown solver {v[0]!r} (expected one of {', '.join(names)})")
-        return (w,)
+        if t.lower() not in names:
+            raise loc.error(f":{c} SOLVER: unknown solver {t!r} (expected one of {', '.join(names)})")
+        return t.lower()
 
     return {
         "FORMULATION": (1, word("FORMULATION", FORMULATIONS)),
-        "WEIGHTS": (2, lambda v, loc: tuple(_number(c, "WEIGHTS", t, loc, minimum=0.0,
-                                                    what="weights alpha beta ≥ 0 (the jerk's weight is 1)")
-                                            for t in v)),
+        "WEIGHTS": (2, lambda t, loc: _number(c, "WEIGHTS", t, loc, minimum=0.0,
+                                              what="weights alpha beta ≥ 0 (the jerk's weight is 1)")),
         "HORIZON": (1, word("HORIZON", HORIZONS)),
         "SOLVER": (1, solver),
         "SAMPLES": (1, word("SAMPLES", SAMPLINGS)),
@@ -124,22 +120,28 @@ def _dict_to_flat(d: dict, keys: dict) -> tuple:
 
 
 def _keyword_apply(cmd: str, keys_fn):
+    """``apply`` of a keyword command: ``KEY values… [KEY values…]``, each error at its token."""
     def apply(state, values: tuple, loc: Location) -> None:
         keys = keys_fn()
+        locs = tuple(getattr(state, "arg_locs", ()) or ())
+
+        def at(i: int) -> Location:
+            return locs[i] if i < len(locs) else loc
+
         current = _flat_to_dict(state.values[cmd], keys)
-        i = 0
         words = [str(v) for v in values]
+        i = 0
         while i < len(words):
             key = words[i].upper()
             if key not in keys:
-                expected = " | ".join(keys)
-                raise loc.error(f":{cmd}: unknown keyword {words[i]!r} (expected {expected})")
+                raise at(i).error(f":{cmd}: unknown keyword {words[i]!r} (expected {' | '.join(keys)})")
             n, parse = keys[key]
             args = words[i + 1:i + 1 + n]
-            if len(args) < n or any(a.upper() in keys for a in args):
-                raise loc.error(f":{cmd} {key} takes {n} value{'s' if n > 1 else ''}, got {len(args)}")
-            current[key] = parse(args, loc)
-            state.origin[f"{cmd} {key}"] = loc
+            got = next((j for j, a in enumerate(args) if a.upper() in keys), len(args))
+            if got < n:
+                raise at(i).error(f":{cmd} {key} takes {n} value{'s' if n > 1 else ''}, got {got}")
+            current[key] = tuple(parse(t, at(i + 1 + j)) for j, t in enumerate(args))
+            state.origin[f"{cmd} {key}"] = at(i + 1)
             i += 1 + n
         state.set(cmd, _dict_to_flat(current, keys), loc)
     return apply
@@ -153,7 +155,7 @@ REGISTRY.register(CommandSpec(
     name="setpbwconstraint", args=(Arg("XY mx my | T t | N n", str),), repeat=True, default=_C_DEFAULT,
     apply=_keyword_apply("setpbwconstraint", _constraint_keys),
     help="PBW QP (jrl-walkgen's): XY total margins on the sole [m] (0.07: 3.5 cm at the front and at the "
-         "back), T period of the QP and its constraints [s] (a multiple of :samplingperiod), N horizon "
+         "back), T period of the QP, over which the jerk is constant [s] (a multiple of :samplingperiod), N horizon "
          "in QP periods"), NAME)
 REGISTRY.register(CommandSpec(
     name="setpbwparameters", args=(Arg("FORMULATION f | WEIGHTS alpha beta | HORIZON h | SOLVER s | SAMPLES w", str),),
@@ -255,6 +257,12 @@ class PbwQpCom:
         return cls(read_settings(ctx.state, ctx.params.period))
 
     def generate(self, problem: ComProblem) -> ComTrajectory:
+        from hwpg_cli.com.pbw.blas import single_thread_blas
+
+        with single_thread_blas():
+            return self._generate(problem)
+
+    def _generate(self, problem: ComProblem) -> ComTrajectory:
         from hwpg_cli.com.pbw.constraints import support_polygons
         from hwpg_cli.com.pbw.formulation import KAJITA_BETA, Criterion, prediction
         from hwpg_cli.com.pbw.solvers import Walk, solve_walk
@@ -263,9 +271,12 @@ class PbwQpCom:
         T, r, N = m.period, s.r, s.N
         h = m.com_height / m.gravity
         rows = tl.rows
-        M = -(-rows // r)
+        # The QP samples are laid out so that the last one is the last row (where the plan ends at
+        # rest); the o < r control samples before the first QP period stand still.
+        M = rows // r
+        o = rows - M * r
         polys = support_polygons(problem.plan, tl, problem.sole, s.margins)
-        need = (M + N) * r
+        need = (M + N) * r + o
         ref = problem.zmp.xy
         if ref.shape[0] < need:
             ref = np.vstack((ref, np.repeat(ref[-1:], need - ref.shape[0], axis=0)))
@@ -275,20 +286,24 @@ class PbwQpCom:
             crit = Criterion("eq18", 0.0, KAJITA_BETA)
         else:
             crit = Criterion(s.formulation, s.alpha, s.beta)
-        walk = Walk(prediction(T, r, N, h), crit, polys, ref, x0, M, s.every_sample)
+        walk = Walk(prediction(T, r, N, h), crit, polys.shifted(o), ref[o:], x0, M, s.every_sample, o)
         jerks, self.stats = solve_walk(walk, s.horizon, s.solver)
-        states = integrate_jerk(T, r, x0, jerks)[:rows]
+        states = np.empty((rows, 3, 2))
+        states[:o] = x0
+        states[o:] = integrate_jerk(T, r, x0, jerks)
         zmp = states[:, 0, :] - h * states[:, 2, :]
         margin = -polys.violation(zmp)
         if crit.constrained:
-            check = walk.constrained(rows)
+            k = np.arange(rows)
+            check = (k >= o) & ((k - o) % r == r - 1) if not s.every_sample else np.ones(rows, bool)
             worst = int(np.argmin(np.where(check, margin, np.inf)))
             if check[worst] and margin[worst] < -ZMP_TOLERANCE:
                 phase = polys.polygons[polys.index[worst]].phase
                 raise PlanRejected(
-                    f"PBW: the solver's ZMP leaves the support polygon by {-margin[worst]:.2e} m at "
-                    f"t = {(worst + 1) * T:.3f} s, step {phase.step}: {phase.text} (solver "
-                    f"{self.stats.backend} inaccurate: choose another with :setpbwparameters SOLVER)")
+                    f"PBW: the ZMP leaves the support polygon by {-margin[worst]:.2e} m at "
+                    f"t = {(worst + 1) * T:.3f} s, step {phase.step}: {phase.text} (the solver "
+                    f"{self.stats.backend} is not accurate enough: choose another with "
+                    f":setpbwparameters SOLVER, or lower the margins)")
         com = cart_table_trajectory(problem, states, zmp)
         verts, counts = polys.vertex_table()
         idx = polys.index[:rows]

@@ -1,0 +1,327 @@
+"""PBW, Wieber's QP (``:SetAlgoForZmpTrajectory PBW``): the ZMP kept inside the support polygons.
+
+Listing 3 of the paper (XY 0.07 0.05, T 0.01, N 150) on a 6-step walk, on Talos and on the
+point-mass HRP-2, through the CLI; the formulations, weights and solvers in-process on the
+point-mass HRP-2 (no multibody model: fast).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+import h5py
+import numpy as np
+import pytest
+
+from conftest import ROOT, run_hwpg
+
+from hwpg_cli.com.base import COM_GENERATORS, ComProblem
+from hwpg_cli.com.pbw.constraints import make_polygon, shrunk_sole, sole_corners, support_polygons, convex_hull, Phase
+from hwpg_cli.com.pbw.formulation import cart_table, prediction, z_form
+from hwpg_cli.com.pbw.solvers import BACKENDS
+from hwpg_cli.com.pbw.strategy import integrate_jerk, read_settings
+from hwpg_cli.com.preview import GRAVITY, CartTable
+from hwpg_cli.errors import PlanRejected, ScriptError
+from hwpg_cli.language.parser import parse_override, parse_text
+from hwpg_cli.pipeline import PatternGenerator
+from hwpg_cli.plugins import load_plugins
+from hwpg_cli.robot.robot_file import SoleSpec, load_robot_spec
+from hwpg_cli.steps.base import STEP_PLANNERS
+from hwpg_cli.steps.footsteps import Pose2D
+from hwpg_cli.steps.timeline import build_timeline
+from hwpg_cli.zmp.base import ZMP_REFERENCES
+
+TOL = 1e-6  # [m]: the ZMP inside its polygon
+LISTING3 = {"talos": "commands/talos-listing3.txt", "hrp2-lipm": "commands/hrp2-listing3.txt"}
+
+load_plugins()
+
+
+# -- helpers --------------------------------------------------------------------------------------
+
+
+def stage1(script: str, robot: str = "hrp2-lipm", *sets: str):
+    """Stage 1 of a script in-process: (ComTrajectory, generator, ComProblem, polygons)."""
+    text = (ROOT / script).read_text() if script.endswith(".txt") else script
+    state = parse_text(text, "walk.txt")
+    for i, s in enumerate(sets):
+        parse_override(s, i + 1, state)
+    spec = load_robot_spec(robot)
+    pg = PatternGenerator(spec, state)
+    p, ctx = pg.params, pg.ctx
+    plan = STEP_PLANNERS[p.walkmode].from_context(ctx).build(ctx)
+    tl = build_timeline(plan, p.period, p.preview_time, p.tds)
+    zmp = ZMP_REFERENCES[pg.algorithm.zmp_reference].from_context(ctx).generate(plan, tl)
+    problem = ComProblem(CartTable(p.period, float(ctx.com0[2]), GRAVITY), tl, plan, zmp, spec.sole, ctx.com0,
+                         dict(state.values))
+    gen = COM_GENERATORS[pg.algorithm.com_generator].from_context(ctx)
+    com = gen.generate(problem)
+    return com, gen, problem, support_polygons(plan, tl, spec.sole, read_settings(state, p.period).margins)
+
+
+def margins_from_file(f) -> np.ndarray:
+    """Signed distance (m, > 0 inside) of /zmp/reference to its polygon, from /pbw/polygons."""
+    verts, counts, idx = f["pbw/polygons"][()], f["pbw/vertex_count"][()], f["pbw/polygon_index"][()]
+    zmp = f["zmp/reference"][()]
+    out = np.empty(zmp.shape[0])
+    for i in np.unique(idx):
+        v = verts[i, : counts[i]]
+        e = np.roll(v, -1, axis=0) - v
+        n = np.column_stack((e[:, 1], -e[:, 0])) / np.hypot(e[:, 0], e[:, 1])[:, None]
+        b = np.einsum("ij,ij->i", n, v)
+        sel = idx == i
+        out[sel] = (b - zmp[sel] @ n.T).min(axis=1)
+    return out
+
+
+# -- listing 3 through the CLI --------------------------------------------------------------------
+
+
+def test_listing3_on_talos(planned):
+    path = planned(LISTING3["talos"], "--robot", "talos")
+    with h5py.File(path, "r") as f:
+        assert f.attrs["zmp_algorithm"] == "PBW" and f.attrs["stages"] == 2
+        n = f["time"].shape[0]
+        # every planned ZMP sample inside its polygon (the polygons as the file stores them)
+        assert margins_from_file(f).min() > -TOL
+        assert f["pbw/polygons"].shape[1:] == (8, 2) and f["pbw/polygons"].attrs["units"] == "m"
+        assert f["pbw/polygon_index"].shape == (n,) and f["zmp/heuristic"].shape == (n, 2)
+        # /zmp/reference is the QP's ZMP, not the heuristic, which stays in /zmp/heuristic
+        assert np.abs(f["zmp/reference"][()] - f["zmp/heuristic"][()]).max() > 0.01
+        # the second stage tracks the planned ZMP
+        assert np.abs(f["zmp/multibody"][()] - f["zmp/reference"][()]).max() < 0.01
+        heuristic = f["zmp/heuristic"][()]
+    # the heuristic is Kajita's reference of the same walk (listing 1 has listing 3's steps)
+    with h5py.File(planned("commands/talos-listing1.txt", "--robot", "talos"), "r") as f:
+        np.testing.assert_array_equal(f["zmp/reference"][()], heuristic)
+
+
+def test_listing3_on_hrp2_cart_table_and_rest(planned):
+    with h5py.File(planned(LISTING3["hrp2-lipm"], "--robot", "hrp2-lipm"), "r") as f:
+        assert f.attrs["zmp_algorithm"] == "PBW" and f.attrs["stages"] == 1
+        c, a, z = f["com/position"][()], f["com/acceleration"][()], f["zmp/reference"][()]
+        zc, g = f.attrs["com_height"], f.attrs["gravity"]
+        np.testing.assert_allclose(z, c[:, :2] - zc / g * a[:, :2], rtol=0, atol=1e-9)
+        assert margins_from_file(f).min() > -TOL
+        # at rest at the end, above the final support (the last polygon)
+        assert np.abs(f["com/velocity"][-1]).max() < 1e-9 and np.abs(a[-1]).max() < 1e-9
+        last = f["pbw/polygon_index"][-1]
+        verts = f["pbw/polygons"][last, : f["pbw/vertex_count"][last]]
+        assert verts[:, 0].min() < c[-1, 0] < verts[:, 0].max() and verts[:, 1].min() < c[-1, 1] < verts[:, 1].max()
+
+
+def test_listing3_on_talos_stage1_in_process():
+    com, gen, problem, polys = stage1(LISTING3["talos"], "talos")
+    h = problem.model.com_height / problem.model.gravity
+    zmp = com.zmp_reference
+    np.testing.assert_allclose(zmp, com.position[:, :2] - h * com.acceleration[:, :2], rtol=0, atol=1e-9)
+    assert polys.violation(zmp).max() < TOL
+    assert np.abs(com.velocity[-1]).max() < 1e-9 and np.abs(com.acceleration[-1]).max() < 1e-9
+    assert polys.polygons[polys.index[com.position.shape[0] - 1]].violation(com.position[-1, :2])[0] < 0
+    assert gen.stats.mode == "receding" and gen.stats.backend == "daqp" and gen.stats.qps > 1000
+    # far fewer iterations than constraints: the shifted active set
+    assert gen.stats.iterations / gen.stats.qps < 3
+
+
+# -- the three formulations -----------------------------------------------------------------------
+
+
+def test_eq18_is_kajita_preview_control():
+    """Eq. 18 with Kajita's weights (R/Q = 1e-6) against the preview controller: same CoM within 2 mm
+    (docs/pbw.md: measured 1.2 mm on this walk; the laws differ by the horizon, 1.5 s against an infinite
+    one, the period, 0.01 s against 0.005 s, and Katayama's jerk-increment weight)."""
+    com, _, problem, polys = stage1(LISTING3["talos"], "talos", "setpbwparameters=FORMULATION,eq18")
+    kajita = COM_GENERATORS["Kajita preview control"]().generate(problem)
+    assert np.abs(com.position - kajita.position).max() < 2e-3
+    # unconstrained: the heuristic's ZMP, and so this one, leaves the shrunk soles for a few samples
+    assert polys.violation(com.zmp_reference).max() > 0.01
+
+
+@pytest.fixture(scope="module")
+def beta_runs():
+    runs = {}
+    for beta in (0.0, 1e6):
+        com, gen, problem, polys = stage1(LISTING3["hrp2-lipm"], "hrp2-lipm", "setpbwconstraint=T,0.02,N,75",
+                                          f"setpbwparameters=FORMULATION,eq20,WEIGHTS,0,{beta}")
+        tl = problem.timeline
+        walk = slice(tl.swings[0].ds, tl.swings[-1].end)
+        margin = -polys.violation(com.zmp_reference)
+        dist = np.linalg.norm(com.zmp_reference - com.extra["zmp/heuristic"][0], axis=1)
+        assert margin.min() > -TOL
+        runs[beta] = (margin[walk], dist[walk])
+    return runs
+
+
+def test_large_beta_follows_the_heuristic(beta_runs):
+    _, dist = beta_runs[1e6]
+    assert np.median(dist) < 3e-3  # measured 1.6 mm
+    assert np.median(dist) < 0.1 * np.median(beta_runs[0.0][1])
+
+
+def test_zero_beta_sits_on_the_boundary(beta_runs):
+    m0, m6 = beta_runs[0.0][0], beta_runs[1e6][0]
+    # the paper's remark: eq. 19-like plans run along the edges of the polygons
+    assert np.mean(m0 < 1e-3) > 0.25 and np.median(m0) < 0.012  # measured 34 %, 8 mm
+    assert np.mean(m6 < 1e-3) < 0.02 and np.median(m6) > 0.035  # measured 0.6 %, 43 mm
+
+
+def test_eq19_min_jerk_ends_at_rest():
+    com, gen, _, polys = stage1(LISTING3["hrp2-lipm"], "hrp2-lipm", "setpbwconstraint=T,0.02,N,75",
+                                "setpbwparameters=FORMULATION,eq19")
+    assert polys.violation(com.zmp_reference).max() < TOL
+    assert np.abs(com.velocity[-1]).max() < 1e-9 and np.abs(com.acceleration[-1]).max() < 1e-9
+
+
+# -- whole walk, solvers ------------------------------------------------------------------------
+
+
+def test_whole_walk_solvers_agree():
+    jerks = {}
+    for name in ("piqp", "clarabel"):
+        if not BACKENDS[("whole", name)].available():
+            continue
+        com, gen, _, polys = stage1(LISTING3["hrp2-lipm"], "hrp2-lipm", f"setpbwparameters=HORIZON,whole,SOLVER,{name}")
+        assert gen.stats.mode == "whole" and gen.stats.qps == 1
+        assert polys.violation(com.zmp_reference).max() < TOL
+        assert np.abs(com.velocity[-1]).max() < 1e-9
+        jerks[name] = com.position
+    if len(jerks) == 2:
+        assert np.abs(jerks["piqp"] - jerks["clarabel"]).max() < 1e-6
+
+
+def test_turned_feet_couple_x_and_y():
+    """An arc: the soles turn, so the constraints couple x and y (the coupled QP is needed)."""
+    arc = ":SetAlgoForZmpTrajectory PBW\n:supportfoot 1\n:arc 0.0 0.75 30.0 -1\n:lastsupport\n:finish\n"
+    for horizon in ("receding", "whole"):
+        com, gen, _, polys = stage1(arc, "hrp2-lipm", f"setpbwparameters=HORIZON,{horizon}")
+        assert polys.violation(com.zmp_reference).max() < TOL
+        assert np.abs(com.velocity[-1]).max() < 1e-9
+    assert gen.stats.mode == "whole"
+    assert any(not p.is_box for p in polys.polygons if p.phase.kind == "single")
+    com, gen, _, _ = stage1(arc, "hrp2-lipm")
+    assert gen.stats.coupled > 0
+
+
+def test_constraints_only_at_qp_samples_leave_the_polygon_in_between():
+    """SAMPLES qp is jrl-walkgen's choice (constraints every T only): the ZMP between QP samples leaves
+    the polygon; hwpg's default constrains every control sample."""
+    com, _, problem, polys = stage1(LISTING3["hrp2-lipm"], "hrp2-lipm", "setpbwparameters=SAMPLES,qp")
+    v = polys.violation(com.zmp_reference)
+    r = 2
+    assert v[r - 1::r].max() < TOL and v.max() > 1e-3
+
+
+# -- infeasible plans and script errors ----------------------------------------------------------
+
+
+@pytest.mark.parametrize("setting, pattern", [
+    ("setpbwconstraint=XY,0.25,0.05", r"PBW: no support polygon at t = 0\.005 s \(step 0, initial double support\): "
+                                      r"the x margins 0\.25 m take the whole sole length"),
+    ("setpbwconstraint=N,10", r"PBW: the ZMP cannot stay inside the support polygon at t = \d+\.\d{3} s, step \d: "
+                              r".*QP planned at t = \d+\.\d{3} s"),
+])
+def test_infeasible_exits_3(tmp_path, setting, pattern):
+    out = tmp_path / "walk.h5"
+    r = run_hwpg("plan", LISTING3["hrp2-lipm"], "--robot", "hrp2-lipm", "-o", out, "--set", setting)
+    assert r.returncode == 3, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and re.search(pattern, lines[0]), lines
+    assert not out.exists()
+
+
+def test_infeasible_names_the_time_and_the_step():
+    with pytest.raises(PlanRejected, match=r"at t = \d+\.\d{3} s, step [1-6]: (single|double) support"):
+        stage1(LISTING3["hrp2-lipm"], "hrp2-lipm", "setpbwconstraint=N,10")
+
+
+def test_T_not_a_multiple_of_the_period_is_located(tmp_path):
+    script = tmp_path / "walk.txt"
+    script.write_text(":SetAlgoForZmpTrajectory PBW\n:setpbwconstraint T 0.013\n"
+                      ":stepseq 0.0 -0.095 0.0 0.2 0.19 0.0 0.0 -0.19 0.0\n")
+    r = run_hwpg("plan", script, "--robot", "hrp2-lipm", "-o", tmp_path / "w.h5")
+    assert r.returncode == 2
+    assert r.stderr.startswith(f"{script}:2:21: error: :setpbwconstraint T 0.013 is not a multiple of the sampling "
+                               f"period 0.005 s"), r.stderr
+
+
+@pytest.mark.parametrize("line, col, message", [
+    (":setpbwconstraint Z 1", 19, "unknown keyword 'Z' (expected XY | T | N)"),
+    (":setpbwconstraint XY 0.07", 19, ":setpbwconstraint XY takes 2 values, got 1"),
+    (":setpbwconstraint XY 0.07 -0.1", 27, ":setpbwconstraint XY: -0.1 is out of range"),
+    (":setpbwconstraint T 0.01 N 1.5", 28, ":setpbwconstraint N: '1.5' is not an integer"),
+    (":setpbwparameters FORMULATION eq21", 31, "unknown value 'eq21' (expected one of eq18, eq19, eq20)"),
+    (":setpbwparameters SOLVER gurobi", 26, "unknown solver 'gurobi'"),
+    (":setpbwparameters HORIZON sometimes", 27, "unknown value 'sometimes' (expected one of receding, whole)"),
+])
+def test_command_errors_are_located(line, col, message):
+    with pytest.raises(ScriptError) as info:
+        parse_text(":omega 0.0\n" + line + "\n", "walk.txt")
+    assert str(info.value).startswith(f"walk.txt:2:{col}: error: ") and message in str(info.value), str(info.value)
+
+
+def test_commands_and_defaults():
+    state = parse_text(":setpbwconstraint XY 0.07 0.05 T 0.01 N 150\n:setpbwparameters WEIGHTS 1 2\n", "w.txt")
+    s = read_settings(state, 0.005)
+    assert (s.margins, s.T, s.r, s.N) == ((0.07, 0.05), 0.01, 2, 150)
+    assert (s.alpha, s.beta, s.formulation, s.horizon, s.every_sample) == (1.0, 2.0, "eq20", "receding", True)
+    d = read_settings(parse_text(":omega 0.0\n", "w.txt"), 0.005)
+    assert (d.margins, d.T, d.N) == ((0.04, 0.04), 0.02, 75)  # jrl-walkgen's defaults
+    assert (d.alpha, d.beta) == (200.0, 1000.0)
+
+
+# -- the pieces ---------------------------------------------------------------------------------
+
+
+def test_polygons_are_the_shrunk_soles_and_their_hull():
+    sole = SoleSpec(-0.1, 0.12, -0.06, 0.07)
+    rect = shrunk_sole(sole, 0.07, 0.05)
+    assert rect == pytest.approx((-0.065, 0.085, -0.035, 0.045))  # half of each total margin per side
+    turned = make_polygon(sole_corners(Pose2D(1.0, 2.0, math.radians(30)), rect), Phase("single", 1, ""))
+    assert not turned.is_box and np.allclose(np.abs(turned.normals @ [math.cos(math.radians(30)),
+                                                                       math.sin(math.radians(30))]).max(), 1.0)
+    left, right = Pose2D(0.2, 0.1, 0.0), Pose2D(0.0, -0.1, 0.0)
+    pts = np.vstack((sole_corners(left, rect), sole_corners(right, rect)))
+    hull = make_polygon(convex_hull(pts), Phase("double", 1, ""))
+    assert hull.vertices.shape[0] == 6 and not hull.is_box
+    assert hull.violation(pts).max() < 1e-15  # both soles inside
+    # the hull is its bounding box and one slab parallel to the segment joining the feet
+    odd = [n for n in hull.normals if not (n == 0.0).any()]
+    assert len(odd) == 2 and np.allclose(odd[0], -odd[1]) and abs(odd[0] @ [0.2, 0.2]) < 1e-12
+    side_by_side = make_polygon(convex_hull(np.vstack((sole_corners(Pose2D(0, 0.1, 0), rect),
+                                                       sole_corners(Pose2D(0, -0.1, 0), rect)))), Phase("d", 0, ""))
+    assert side_by_side.is_box
+
+
+def test_prediction_and_exact_integration():
+    T, r, N, h = 0.005, 2, 40, 0.09
+    p = prediction(T, r, N, h)
+    rng = np.random.default_rng(3)
+    x0, U = rng.normal(size=(3, 1)), rng.normal(size=(N, 1))
+    states = integrate_jerk(T, r, x0, U)[:, :, 0]  # (N r, 3)
+    A, B, C = cart_table(T, h)
+    x, ref = x0[:, 0].copy(), []
+    for k in range(N * r):
+        x = A @ x + B * U[k // r, 0]
+        ref.append(x)
+    np.testing.assert_allclose(states, np.array(ref), atol=1e-12)
+    np.testing.assert_allclose(p.Pfs @ x0[:, 0] + p.Pfu @ U[:, 0], states @ C, atol=1e-12)
+    np.testing.assert_allclose(p.Pzs @ x0[:, 0] + p.Pzu @ U[:, 0], states[r - 1::r] @ C, atol=1e-12)
+    # the change of variables: Z ↔ X exactly, the QP-sample rows of Mf are unit rows
+    zf = z_form(p, 1.0, 10.0)
+    Z = p.Pzs @ x0[:, 0] + p.Pzu @ U[:, 0]
+    np.testing.assert_allclose(zf.D @ (Z - p.Pzs @ x0[:, 0]), U[:, 0], atol=1e-9)
+    np.testing.assert_allclose(zf.Mf @ Z + zf.Ef @ x0[:, 0], states @ C, atol=1e-12)
+
+
+def test_plan_imports_only_its_solver(tmp_path):
+    code = ("import sys\nfrom hwpg_cli.cli.main import main\n"
+            f"try:\n    main(['plan', '{LISTING3['hrp2-lipm']}', '--robot', 'hrp2-lipm', '-o', r'{tmp_path / 'w.h5'}', '-q'])\n"
+            "except SystemExit as e:\n    assert e.code == 0, e.code\n"
+            "print(sorted(m for m in ('piqp', 'osqp', 'clarabel', 'proxsuite', 'quadprog', 'casadi') if m in sys.modules))\n")
+    import subprocess
+    import sys
+
+    r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip().splitlines()[-1] == "[]"
