@@ -31,7 +31,7 @@ def commands(markdown: bool, name: str | None) -> None:
             raise BadInput(f"unknown command {name!r}{hint}") from None
     for s in specs:
         click.echo(s.signature())
-        click.echo(f"    {s.help}")
+        click.echo(f"    {s.help_text()}")
         for a in s.args:
             click.echo(f"    {a.describe():<16} {a.expected()}")
         click.echo(f"    default: {s.default_text()}    handled by: {', '.join(s.handlers)}")

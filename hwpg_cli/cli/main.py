@@ -14,6 +14,12 @@ import traceback
 
 import click
 
+# One BLAS thread per process: hwpg's matrices are small, and OpenBLAS's worker
+# threads spin between products (measured: PBW's QP stage 570 ms instead of
+# 160 ms on 2 cores under load). Batches run in parallel processes instead.
+# Must be set before numpy is first imported; a value the user set is kept.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 from hwpg_cli import __version__
 from hwpg_cli.errors import EXIT_RUNTIME, HwpgError, ScriptError
 

@@ -96,7 +96,8 @@ class CommandSpec:
         name: the name without its colon, e.g. ``"stepheight"``.
         args: the argument schema. With ``repeat``, the schema of one group
             (e.g. ``x y θ`` of a step) that may repeat.
-        help: one line for ``hwpg commands`` and the docs.
+        help: one line for ``hwpg commands`` and the docs, or a function returning it
+            (for a help that lists strategies registered later).
         default: default values (parameter commands), or None.
         apply: ``apply(state, values, loc)`` puts the values into the script
             state. Plain parameters store ``values`` under ``name``.
@@ -109,13 +110,16 @@ class CommandSpec:
 
     name: str
     args: tuple[Arg, ...]
-    help: str
+    help: str | Callable[[], str]
     default: tuple | None = None
     apply: Callable[[Any, tuple, Location], None] | None = None
     repeat: bool = False
     group_schema: Callable[[Any], tuple[Arg, ...]] | None = None
     aliases: tuple[str, ...] = ()
     handlers: list[str] = field(default_factory=list)
+
+    def help_text(self) -> str:
+        return self.help() if callable(self.help) else self.help
 
     def signature(self) -> str:
         inner = " ".join(a.describe() for a in self.args)
@@ -198,7 +202,7 @@ class CommandRegistry:
         for s in self.specs():
             args = " ".join(f"`{a.describe()}`" for a in s.args) + (" …" if s.repeat else "")
             names = f"`:{s.name}`" + "".join(f" (`:{a}`)" for a in s.aliases)
-            lines.append(f"| {names} | {args or '—'} | {s.default_text()} | {', '.join(s.handlers)} | {s.help} |")
+            lines.append(f"| {names} | {args or '—'} | {s.default_text()} | {', '.join(s.handlers)} | {s.help_text()} |")
         return "\n".join(lines) + "\n"
 
 
@@ -206,7 +210,7 @@ class CommandRegistry:
 REGISTRY = CommandRegistry()
 
 
-def parameter(name: str, *args: Arg, help: str, default: tuple | None, handler: str,
+def parameter(name: str, *args: Arg, help: str | Callable[[], str], default: tuple | None, handler: str,
               aliases: tuple[str, ...] = ()) -> CommandSpec:
     """Register a plain parameter command (stores its value(s) under ``name``)."""
     return REGISTRY.register(CommandSpec(name=name, args=args, help=help, default=default, aliases=aliases), handler)
