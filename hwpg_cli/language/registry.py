@@ -157,10 +157,15 @@ class CommandRegistry:
         return spec
 
     def handles(self, name: str, handler: str) -> None:
-        """Declare that ``handler`` also reads the value of ``:name``."""
+        """Declare that ``handler`` also reads the value of ``:name``.
+
+        The registering strategy stays first; the others are kept in alphabetical order, so that
+        the listing (``hwpg commands``, docs/commands.md) does not depend on the import order.
+        """
         spec = self.get(name)
         if handler not in spec.handlers:
             spec.handlers.append(handler)
+            spec.handlers[1:] = sorted(spec.handlers[1:], key=str.lower)
 
     def get(self, name: str) -> CommandSpec:
         key = self._alias.get(name, name)
