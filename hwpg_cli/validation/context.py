@@ -26,6 +26,7 @@ INPUT_DATASETS = (
     "time", "zmp/reference", "zmp/multibody", "com/position",
     "feet/left/position", "feet/left/orientation", "feet/left/contact",
     "feet/right/position", "feet/right/orientation", "feet/right/contact",
+    "feet/left/toe_angle", "feet/left/toe_joint", "feet/right/toe_angle", "feet/right/toe_joint",
     "joints/q", "joints/v", "joints/limits/lower", "joints/limits/upper", "joints/limits/velocity",
 )
 #: groups whose attributes the checks read
@@ -160,6 +161,44 @@ class CheckContext:
             return None
         f = self.foot(side)
         return world_corners(f.position, f.rotation, local)
+
+    def foot_points(self, side: str) -> tuple[np.ndarray, np.ndarray] | None:
+        """The outline of a foot and which of its points bear on the ground while it is in contact.
+
+        Returns ``(points, bears)``: (N, P, 3) world points [m] and (N, P) bool. A rigid sole
+        gives its four rectangle corners, all bearing. A foot with a passive toe joint
+        (``toe_angle`` and ``toe_joint`` in ``/feet/<side>``, the toe gait) gives six: the heel
+        corners, the toe joint line's ends and the toe tip's ends, the toe segment turned back by
+        ``toe_angle`` relative to the sole; on its toes (``toe_angle`` > 0) the heel bears no load.
+        None without a sole rectangle.
+        """
+        key = f"points/{side}"
+        if key in self._cache:
+            return self._cache[key]
+        rect = self.sole_rectangle()
+        f = self.foot(side)
+        toe = self.data.get(f"feet/{side}/toe_joint")
+        angle = self.data.get(f"feet/{side}/toe_angle")
+        if rect is None:
+            out = None
+        elif toe is None or angle is None:
+            pts = world_corners(f.position, f.rotation, rectangle_corners(*rect))
+            out = (pts, np.ones(pts.shape[:2], dtype=bool))
+        else:
+            xmin, _, ymin, ymax = rect
+            xj, length = (float(v) for v in np.asarray(toe, dtype=float)[:2])
+            phi = np.asarray(angle, dtype=float)
+            local = np.zeros((self.n, 6, 3))
+            local[:, 0:2, 0], local[:, 2:4, 0] = xmin, xj
+            local[:, 4:6, 0] = xj + length * np.cos(phi)[:, None]
+            local[:, 4:6, 2] = length * np.sin(phi)[:, None]
+            local[:, 0::2, 1], local[:, 1::2, 1] = ymin, ymax
+            pts = f.position[:, None, :] + np.einsum("nij,ncj->nci", f.rotation, local)
+            bears = np.ones((self.n, 6), dtype=bool)
+            bears[:, 0:2] = (phi <= 0.0)[:, None]
+            out = (pts, bears)
+        self._cache[key] = out
+        return out
 
     def joint_names(self) -> list[str]:
         names = self.attrs.get("joints/joint_names")

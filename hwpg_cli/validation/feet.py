@@ -1,8 +1,11 @@
 """The feet: stance sole still, soles never below the ground, joints that put the soles on ``/feet``.
 
-Each check follows the four corners of the sole rectangle (``/footsteps``
+Each check follows the corners of the sole rectangle (``/footsteps``
 attributes), not only the sole frame's origin: a corner moves when the sole
-turns, so one number covers translation and rotation.
+turns, so one number covers translation and rotation. A foot with a passive toe
+joint (the toe gait) is followed by its heel, toe-joint and toe-tip corners,
+the toe segment turned by ``toe_angle``: on its toes its heel is in the air, and
+only the toe must stay still (:meth:`CheckContext.foot_points`).
 """
 
 from __future__ import annotations
@@ -36,6 +39,14 @@ def _worst(series: np.ndarray, largest: bool) -> tuple[int, int, float]:
     return int(k), int(s), float(series[k, s])
 
 
+def _points(ctx: CheckContext, side: str) -> tuple[np.ndarray, np.ndarray]:
+    pts = ctx.foot_points(side)
+    if pts is not None:
+        return pts
+    f = ctx.foot(side)
+    return f.position[:, None, :], np.ones((ctx.n, 1), dtype=bool)
+
+
 @register_check(SLIDE, SLIDE_TITLE)
 def check_stance_sliding(ctx: CheckContext) -> CheckResult:
     disp = np.zeros((ctx.n, 2))
@@ -43,10 +54,10 @@ def check_stance_sliding(ctx: CheckContext) -> CheckResult:
         contact = ctx.foot(side).contact
         if not contact.any():
             continue
-        c = _corners(ctx, side)
+        c, bears = _points(ctx, side)
         start = contact & ~np.r_[False, contact[:-1]]  # first sample of each contact phase
         ref = np.maximum.accumulate(np.where(start, np.arange(ctx.n), 0))
-        d = np.linalg.norm(c - c[ref], axis=2).max(axis=1)
+        d = np.where(bears, np.linalg.norm(c - c[ref], axis=2), 0.0).max(axis=1)
         disp[:, i] = np.where(contact, d, 0.0)
     k, s, worst = _worst(disp, largest=True)
     thr = ctx.thresholds.sliding
@@ -58,13 +69,13 @@ def check_stance_sliding(ctx: CheckContext) -> CheckResult:
         msg = f"largest motion of a sole corner in contact {worst * 1e3:.2g} mm (<= {thr * 1e3:g} mm)"
     return CheckResult.measured(SLIDE, SLIDE_TITLE, value=worst, units="m", comparison="<=", threshold=thr,
                                 time=ctx.at(k), message=msg, series=disp, columns=SIDES,
-                                quantity="distance a sole corner moved since the foot's contact began (0 out of "
-                                         "contact)")
+                                quantity="distance a bearing sole corner moved since the foot's contact began "
+                                         "(0 out of contact)")
 
 
 @register_check(GROUND, GROUND_TITLE)
 def check_foot_clearance(ctx: CheckContext) -> CheckResult:
-    low = np.stack([_corners(ctx, s)[:, :, 2].min(axis=1) for s in SIDES], axis=1)  # (N, 2)
+    low = np.stack([_points(ctx, s)[0][:, :, 2].min(axis=1) for s in SIDES], axis=1)  # (N, 2)
     contact = np.stack([ctx.foot(s).contact for s in SIDES], axis=1)
     k, s, worst = _worst(low, largest=False)
     thr = -ctx.thresholds.ground

@@ -117,13 +117,18 @@ def _read(f, path: Path) -> tuple[dict, dict]:
         raise TrajectoryFileError(f"{path}: corrupt HDF5 file ({first})") from exc
     n = data["time"].shape[0]
     for k, v in data.items():
-        per_sample = not k.startswith(("footsteps/", "joints/limits/"))
+        per_sample = not k.startswith(("footsteps/", "joints/limits/")) and not k.endswith("/toe_joint")
         if per_sample and (v.ndim == 0 or v.shape[0] != n):
             raise TrajectoryFileError(f"{path}: /{k} has {v.shape[0] if v.ndim else 0} rows, /time has {n}")
         if v.dtype.kind == "f" and not np.all(np.isfinite(v)) and not k.startswith("joints/limits/"):
             raise TrajectoryFileError(f"{path}: /{k} holds NaN or infinite values")
     if n == 0:
         raise TrajectoryFileError(f"{path}: /time is empty")
+    for side in ("left", "right"):
+        toe = data.get(f"feet/{side}/toe_joint")
+        if toe is not None and toe.shape != (4,):
+            raise TrajectoryFileError(f"{path}: /feet/{side}/toe_joint has shape {toe.shape} (expected (4,): "
+                                      "the toe joint's x, the toe's length, its spring and damper)")
     if "footsteps/sole_xmin" not in attrs:
         raise TrajectoryFileError(f"{path}: /footsteps has no sole rectangle attributes (sole_xmin …)")
     return data, attrs

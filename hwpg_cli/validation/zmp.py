@@ -24,14 +24,15 @@ def zmp_source(ctx: CheckContext) -> str:
 def support_margins(ctx: CheckContext, zmps: list[np.ndarray]) -> list[np.ndarray]:
     """(N,) signed distance [m] of each (N, 2) ZMP to the support polygon (> 0 inside, NaN: no support).
 
-    The polygon is the convex hull of the sole rectangles (``/footsteps`` attributes) of
-    the feet in contact, placed by ``/feet``; it is built once per support phase.
+    The polygon is the convex hull of the bearing corners (:meth:`CheckContext.foot_points`:
+    the sole rectangle of the ``/footsteps`` attributes, or the toe area of a foot on its
+    toes) of the feet in contact, placed by ``/feet``; it is built once per support phase.
     """
-    corners = np.concatenate([ctx.foot_corners(s)[:, :, :2] for s in SIDES], axis=1)  # (N, 8, 2)
-    contact = np.stack([ctx.foot(s).contact for s in SIDES], axis=1)  # (N, 2)
+    parts = [ctx.foot_points(s) for s in SIDES]
+    corners = np.concatenate([p[0][:, :, :2] for p in parts], axis=1)  # (N, P, 2)
+    mask = np.concatenate([p[1] & ctx.foot(s).contact[:, None] for s, p in zip(SIDES, parts)], axis=1)
     out = [np.full(ctx.n, np.nan) for _ in zmps]
     # a new polygon wherever the contacts or a corner in contact change
-    mask = np.repeat(contact, 4, axis=1)  # (N, 8)
     key = np.where(mask[..., None], corners, np.nan)
     change = np.ones(ctx.n, dtype=bool)
     if ctx.n > 1:
