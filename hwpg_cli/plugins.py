@@ -19,6 +19,8 @@ BUILTIN = (
     "hwpg_cli.posture.waist_bound",     # posture: waist bound to the CoM, leg IK
     "hwpg_cli.pipeline",                # :samplingperiod, :SetAlgoForZmpTrajectory, :SetZMPFrame
     "hwpg_cli.com.pbw.strategy",        # CoM: Wieber's QP (PBW), :setpbwconstraint, :setpbwparameters
+    "hwpg_cli.feet.toe",                # toe gait: feet on their toes (eqs. 12-14), :toeparameters, KajitaToe
+    "hwpg_cli.zmp.toe",                 # ZMP reference: heel to toe, for the toe gait
     "hwpg_cli.planners.step_over",      # walk mode 2: stepping over an obstacle, :obstacleparameters, …
     "hwpg_cli.feet.step_over",          # feet: clamped cubic splines over the obstacle, :stepovermargin
     "hwpg_cli.posture.step_over",       # posture: waist yaw and torso counter-yaw, :stepoverwaistyaw

@@ -93,7 +93,11 @@ def plan_datasets(result: PlanResult) -> dict[str, Dataset]:
         ds["joints/q"] = Dataset(m.posture.q, "m, rad", "world", joint_names=names, quat_order="xyzw")
         ds["joints/v"] = Dataset(m.v, "m/s, rad/s", "local")
         ds["joints/a"] = Dataset(m.a, "m/s^2, rad/s^2", "local")
-        ds["zmp/multibody"] = Dataset(m.zmp, "m", "world")
+        # the multibody model of a toe-gait plan has no toe joint (the paper evaluates it so too)
+        flat_footed = "toe_angle" in result.feet.left.extra
+        ds["zmp/multibody"] = Dataset(m.zmp, "m", "world", model=(
+            f"{result.robot.model_label}, flat-footed: the toe segment is welded to the sole (the model has no toe "
+            "joint)" if flat_footed else result.robot.model_label))
         ds["com/multibody"] = Dataset(m.com, "m", "world")
         model = result.robot.model
         ds["joints/limits/lower"] = Dataset(model.lowerPositionLimit[7:], "rad", "")

@@ -1,0 +1,448 @@
+"""The passive toe-joint gait (Stasse et al., section 6.1): toe parameters, toe feet, the KajitaToe algorithm.
+
+``:SetAlgoForZmpTrajectory KajitaToe`` plans with the heel-to-toe ZMP reference
+of :mod:`hwpg_cli.zmp.toe`, Kajita's preview control, these feet and the usual
+realization (waist bound to the CoM, leg IK on the heel-lifted sole) and
+second stage. The documentation is ``docs/toe-gait.md``.
+
+**Toe angle.** The support foot of a forward step ends its single support on its
+toes: from the first sample where the ZMP reference stays in the toe area
+(between the toe joint and the toe tip) until the swing foot touches down (the
+toe-only phase, where the body turns about the toe joint), the heel is lifted
+and the foot turns about the toe joint line by the angle θ of the paper's
+spring model (eqs. 12–14), integrated sample by sample:
+
+    f = M·ẍ          the push of the CoM acceleration along the foot's x axis (12)
+    τ = d·f          d: the ZMP ahead of the toe joint along the foot [m]      (13)
+    τ = (Kp + Kd·s)·θ  the passive joint's spring and damper                   (14)
+
+(eq. 14 as Kd·θ̇ + Kp·θ = τ, discretised exactly with τ constant over a control
+period; the heel cannot go below the ground, θ ≥ 0). Eq. 13 is the paper's
+planar moment: the lever is the ZMP's distance from the toe joint along the
+sole and the force is M·ẍ. A literal 3-D cross product of those two vectors,
+both along the foot, would vanish; taking the moment of the vertical reaction
+M·g instead (physically the larger term) would make θ independent of ẍ, which
+is not the paper's model. The CoM acceleration is stage 1's, so the feet are
+finished by :meth:`ToeFeet.with_com`, which the pipeline calls after stage 1.
+
+**Double support and swing.** The rear foot stays on its toes through the
+double support, and θ goes on by eq. 14 with the torque held at its touch-down
+value (the toe is still loaded until it leaves the ground), so that the foot
+turns smoothly: a θ frozen at the touch-down stops the foot within one sample,
+and the leg's deceleration puts a spike of several centimetres into the
+multibody ZMP. Its swing keeps the polynomial feet's timing (x, y and yaw frozen
+for 5 % of the single support, then quintic; the quartic height) applied to its
+toe joint line. About that line the foot starts with the pitch and pitch rate it
+left the ground with and is flat again by 60 % of the swing (a quintic). The toe
+segment, flat on the ground while the foot is on its toes, stays level in the air
+until the foot is flat (``toe_angle`` = pitch), so its tip is never below the toe
+joint line; the toe line rises by the toe's length·sin(pitch) above the
+polynomial path, so that the welded toe of the flat-footed model (the multibody
+ZMP, ``hwpg simulate``) clears the ground too. The foot lands flat.
+
+**Geometry.** Talos has rigid soles. ``robots/talos.toml`` describes the
+modified Talos that this gait assumes, as the paper modified HRP-2: a passive
+toe joint 6 cm behind the sole's front edge (the toe segment is the front
+6 cm of the sole). The multibody model has no toe joint: as in the paper, the
+multibody ZMP (and the second stage) are evaluated on the flat-footed model,
+with the toe segment welded to the heel-lifted foot. Without a ``[toe]`` table the
+toe joint is the sole's front edge with a toe of zero length (the only line
+about which a rigid sole can turn); then eq. 13 has no lever and θ stays 0.
+
+Parameters (robot file table ``[toe]``: ``position``, ``length``, ``kp``, ``kd``;
+``:toeparameters`` overrides all four):
+
+- position [m]: the toe joint's x in the sole frame; length [m]: toe joint to
+  toe tip (the tip must be on the sole); kp [N·m/rad], kd [N·m·s/rad]: spring and
+  damper (default 10 and 5, the paper's HRP-2 values);
+- ``:toeslope`` (0.4): share of the single support in which the ZMP moves from
+  the heel to the toe; ``:toehold`` (0.9): where it then stays, from the toe joint
+  (0) to the toe tip (1).
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass
+
+import numpy as np
+
+import hwpg_cli.steps.step_stack  # noqa: F401  (registers :singlesupporttime, read here and by the polynomial feet)
+from hwpg_cli.errors import RobotFileError
+from hwpg_cli.feet.base import FeetTrajectories, FootTrajectory, register_foot_trajectory
+from hwpg_cli.feet.polynomial import MODULATION, quintic_blend
+from hwpg_cli.language.registry import REGISTRY, Arg, CommandSpec, parameter
+from hwpg_cli.pipeline import Algorithm, register_algorithm
+from hwpg_cli.robot.robot_file import RobotSpec, SoleSpec
+from hwpg_cli.steps.footsteps import LEFT, Footstep, Pose2D, StepPlan
+from hwpg_cli.steps.timeline import Timeline
+from hwpg_cli.zmp.kajita import cubic_blend
+
+NAME = "toe feet"
+ALGORITHM = "KajitaToe"
+#: a swing is a toe step when the swing foot lands at least this far ahead of the support foot [m]
+MIN_TOE_STEP = 0.05
+#: shares of the swing of a foot leaving its toes: its toe clears the ground by the first, it is flat by the second
+SWING_SHARES = (0.15, 0.6)
+DEFAULT_KP, DEFAULT_KD = 10.0, 5.0
+DEFAULT_SLOPE, DEFAULT_HOLD = 0.4, 0.9
+#: the heel lifts once the ZMP reference is this far ahead of the toe joint (or on its hold point) [m]
+LIFT_MARGIN = 0.01
+#: the heel point of the ZMP reference is this far inside the sole's back edge [m]
+HEEL_MARGIN = 0.01
+TOE_KEYS = ("position", "length", "kp", "kd")
+
+# -- parameters ---------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class ToeParameters:
+    """The passive toe joint and the toe gait's shape.
+
+    Attributes:
+        position: toe joint x in the sole frame [m].
+        length: toe joint → toe tip [m]; the toe area is [position, position + length].
+        kp: spring constant [N·m/rad]; kd: damper constant [N·m·s/rad].
+        slope: share of the single support in which the ZMP moves from heel to toe.
+        hold: where the ZMP stays on the toes, from the toe joint (0) to the tip (1).
+        source: where position, length, kp and kd came from (for messages and the docs).
+    """
+
+    position: float
+    length: float
+    kp: float
+    kd: float
+    slope: float = DEFAULT_SLOPE
+    hold: float = DEFAULT_HOLD
+    source: str = "built-in"
+
+    @property
+    def tip(self) -> float:
+        return self.position + self.length
+
+    @property
+    def zmp_point(self) -> float:
+        """Where the ZMP stays during the toe-only phase [m, sole frame x]."""
+        return self.position + self.hold * self.length
+
+
+def robot_toe_table(spec: RobotSpec) -> dict[str, float]:
+    """The ``[toe]`` table of a robot file (empty if it has none), checked."""
+    try:
+        data = tomllib.loads(spec.text) if spec.text else {}
+    except tomllib.TOMLDecodeError:
+        return {}
+    t = data.get("toe")
+    if t is None:
+        return {}
+    if not isinstance(t, dict):
+        raise RobotFileError(f"{spec.source}: toe = {t!r} (expected a table [toe] with {', '.join(TOE_KEYS)})")
+    unknown = sorted(set(t) - set(TOE_KEYS))
+    if unknown:
+        raise RobotFileError(f"{spec.source}: toe.{unknown[0]} is not a toe parameter (expected "
+                             f"{', '.join(TOE_KEYS)})")
+    out = {}
+    for key in TOE_KEYS:
+        if key in t:
+            v = t[key]
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise RobotFileError(f"{spec.source}: toe.{key} = {v!r} (expected a number)")
+            out[key] = float(v)
+    return out
+
+
+def toe_parameters(spec: RobotSpec, values: dict, state=None) -> ToeParameters:
+    """The toe parameters of a plan: ``:toeparameters`` over the robot file's ``[toe]`` over the built-ins.
+
+    Args:
+        spec: the robot file.
+        values: the script's parameter values.
+        state: the parsed script, to locate an error in ``:toeparameters`` (else a robot file error).
+    """
+    sole = spec.sole
+    t = robot_toe_table(spec)
+    pos = t.get("position", sole.xmax)
+    length = t.get("length", sole.xmax - pos)
+    kp, kd = t.get("kp", DEFAULT_KP), t.get("kd", DEFAULT_KD)
+    source = f"{spec.source} [toe]" if t else "built-in (the sole's front edge)"
+    script = values.get("toeparameters")
+    if script is not None:
+        pos, length, kp, kd = script
+        source = ":toeparameters"
+    p = ToeParameters(position=pos, length=length, kp=kp, kd=kd,
+                      slope=values.get("toeslope", DEFAULT_SLOPE), hold=values.get("toehold", DEFAULT_HOLD),
+                      source=source)
+    heel = sole.xmin + HEEL_MARGIN
+    problem = None
+    if not (heel < p.position <= sole.xmax) or p.length < 0 or p.tip > sole.xmax + 1e-12:
+        problem = (f"toe joint at x = {p.position:g} m with a toe of {p.length:g} m is not on the sole "
+                   f"(expected {heel:g} < position <= {sole.xmax:g} and 0 <= length <= {sole.xmax:g} - position, "
+                   "the sole frame's x range of the robot file's [sole])")
+    elif p.kp <= 0 or p.kd <= 0:
+        problem = f"toe kp = {p.kp:g}, kd = {p.kd:g} (expected both > 0)"
+    if problem is not None:
+        if script is not None and state is not None:
+            raise state.error("toeparameters", f":toeparameters: {problem}")
+        raise RobotFileError(f"{source}: {problem}")
+    return p
+
+
+REGISTRY.register(CommandSpec(
+    name="toeparameters",
+    args=(Arg("position", float, "m", minimum=-1.0, maximum=1.0), Arg("length", float, "m", minimum=0.0, maximum=1.0),
+          Arg("Kp", float, "N.m/rad", positive=True, maximum=1e6),
+          Arg("Kd", float, "N.m.s/rad", positive=True, maximum=1e6)),
+    default=None,
+    help="KajitaToe: the passive toe joint's x in the sole frame, its length to the toe tip, spring and damper; "
+         "default: the robot file's [toe], else the sole's front edge, 0 m, 10, 5"), NAME)
+parameter("toeslope", Arg("share", float, minimum=0.05, maximum=0.95), default=(DEFAULT_SLOPE,), handler=NAME,
+          help="KajitaToe: share of the single support in which the ZMP moves from the heel to the toe (then it "
+               "stays on the toe, heel lifted)")
+parameter("toehold", Arg("share", float, minimum=0.0, maximum=1.0), default=(DEFAULT_HOLD,), handler=NAME,
+          help="KajitaToe: where the ZMP stays on the toe, from the toe joint (0) to the toe tip (1)")
+for _name in ("toeparameters", "toeslope", "toehold"):
+    REGISTRY.handles(_name, "Kajita toe heuristic")
+REGISTRY.handles("singlesupporttime", NAME)
+REGISTRY.handles("stepheight", NAME)
+
+# -- which swings are toe steps, where the feet's points are --------------------------------------
+
+
+def forward_of(support: Pose2D, target: Pose2D) -> float:
+    """How far ``target`` is ahead of ``support`` along the support foot's x axis [m]."""
+    return math.cos(support.yaw) * (target.x - support.x) + math.sin(support.yaw) * (target.y - support.y)
+
+
+def is_toe_step(step: Footstep) -> bool:
+    """The swing foot lands at least :data:`MIN_TOE_STEP` ahead of the support foot."""
+    return forward_of(step.support, step.target) >= MIN_TOE_STEP
+
+
+def toe_steps(plan: StepPlan) -> list[bool]:
+    """Which swings end with their support foot on its toes: forward steps, except the last swing.
+
+    After the last swing no foot lifts off any more, so its support foot stays flat.
+    """
+    n = len(plan.steps)
+    return [is_toe_step(st) and i < n - 1 for i, st in enumerate(plan.steps)]
+
+
+def sole_point(pose: Pose2D, x: float, y: float = 0.0) -> np.ndarray:
+    """World (x, y) of the point (x, y) of the sole frame of a flat foot at ``pose``."""
+    c, s = math.cos(pose.yaw), math.sin(pose.yaw)
+    return np.array([pose.x + c * x - s * y, pose.y + s * x + c * y])
+
+
+def sole_centre_y(sole: SoleSpec) -> float:
+    return 0.5 * (sole.ymin + sole.ymax)
+
+
+def along(pose: Pose2D, xy: np.ndarray) -> np.ndarray:
+    """(n,) x in the sole frame of a flat foot at ``pose`` of the world points ``xy`` (n, 2)."""
+    return math.cos(pose.yaw) * (xy[:, 0] - pose.x) + math.sin(pose.yaw) * (xy[:, 1] - pose.y)
+
+
+def toe_phases(plan: StepPlan, timeline: Timeline, zmp: np.ndarray, toe: ToeParameters) -> list[int | None]:
+    """First sample of each swing's toe-only phase (support heel lifted), or None.
+
+    The heel lifts at the first sample of the single support from which the ZMP
+    reference (smoothed) stays in the toe area until touch-down.
+    """
+    out: list[int | None] = []
+    for st, ph, toe_step in zip(plan.steps, timeline.swings, toe_steps(plan)):
+        if not toe_step or ph.end > zmp.shape[0]:
+            out.append(None)
+            continue
+        inside = along(st.support, zmp[ph.ss:ph.end]) >= toe.position + min(LIFT_MARGIN, toe.hold * toe.length) - 1e-12
+        bad = np.flatnonzero(~inside)
+        first = ph.ss + (int(bad[-1]) + 1 if bad.size else 0)
+        out.append(first if first < ph.end else None)
+    return out
+
+
+def toe_angle(acc_fwd: np.ndarray, lever: np.ndarray, mass: float, toe: ToeParameters, period: float,
+              hold: int = 0) -> np.ndarray:
+    """Eqs. 12–14 integrated per sample from θ = 0: θ after each sample [rad].
+
+    Args:
+        acc_fwd: (n,) CoM acceleration along the foot's x during the toe-only phase [m/s²].
+        lever: (n,) the ZMP ahead of the toe joint along the foot's x [m].
+        mass: M [kg]; period: T [s].
+        hold: samples of double support that follow (the foot still on its toes): the torque
+            stays at its touch-down value, so that θ goes on smoothly until lift-off.
+
+    Returns:
+        (n + hold,) θ [rad].
+    """
+    a = math.exp(-period * toe.kp / toe.kd)
+    tau = lever * mass * acc_fwd  # eqs. 12 and 13
+    if hold:
+        tau = np.concatenate((tau, np.full(hold, tau[-1] if tau.size else 0.0)))
+    theta = np.empty(tau.shape[0])
+    th = 0.0
+    for k in range(tau.shape[0]):
+        # eq. 14: Kd·θ̇ + Kp·θ = τ with τ constant over the period; the heel cannot enter the ground
+        th = max(0.0, a * th + (1.0 - a) * tau[k] / toe.kp)
+        theta[k] = th
+    return theta
+
+
+# -- the foot trajectories ----------------------------------------------------------------------
+
+
+@register_foot_trajectory
+class ToeFeet:
+    """Polynomial swings about the toe line; the support foot of a forward step turns on its toes by θ."""
+
+    name = NAME
+
+    def __init__(self, step_height: float, toe: ToeParameters, mass: float):
+        """
+        Args:
+            step_height: swing apex [m].
+            toe: the toe parameters.
+            mass: the robot's mass M of eq. 12 [kg].
+        """
+        self.step_height = step_height
+        self.toe = toe
+        self.mass = mass
+        self.plan: StepPlan | None = None
+        #: after :meth:`with_com`: first sample of each swing's toe phase, and θ over it
+        self.phases: list[int | None] = []
+        self.angles: list[np.ndarray | None] = []
+
+    @classmethod
+    def from_context(cls, ctx) -> ToeFeet:
+        spec = ctx.robot.spec
+        return cls(ctx.params.step_height, toe_parameters(spec, ctx.state.values, ctx.state), float(ctx.robot.mass))
+
+    def generate(self, plan: StepPlan, timeline: Timeline, sole: SoleSpec) -> FeetTrajectories:
+        """The feet with flat supports (θ = 0): :meth:`with_com` turns them on their toes."""
+        self.plan = plan
+        n = len(plan.steps)
+        return self._build(plan, timeline, [None] * n, [None] * n)
+
+    def with_com(self, feet: FeetTrajectories, com, timeline: Timeline) -> FeetTrajectories:
+        """The feet of the toe gait for the stage-1 CoM ``com`` (a ComTrajectory of ``rows`` samples)."""
+        plan = self.plan
+        rows = com.position.shape[0]
+        zmp = com.zmp_reference
+        phases = toe_phases(plan, timeline, zmp, self.toe)
+        swings = timeline.swings
+        angles: list[np.ndarray | None] = []
+        for i, (st, k0) in enumerate(zip(plan.steps, phases)):
+            if k0 is None:
+                angles.append(None)
+                continue
+            ph = swings[i]
+            lift = swings[i + 1].ss  # a toe step is never the last swing
+            c, s = math.cos(st.support.yaw), math.sin(st.support.yaw)
+            acc = c * com.acceleration[k0:ph.end, 0] + s * com.acceleration[k0:ph.end, 1]
+            # the toe's own centre of pressure is on the toe: the lever is at most the toe's length
+            lever = np.clip(along(st.support, zmp[k0:ph.end]) - self.toe.position, 0.0, self.toe.length)
+            angles.append(toe_angle(acc, lever, self.mass, self.toe, timeline.period, hold=lift - ph.end))
+        self.phases, self.angles = phases, angles
+        out = self._build(plan, timeline, phases, angles)
+        return FeetTrajectories(_cut(out.left, rows), _cut(out.right, rows))
+
+    # -- geometry ---------------------------------------------------------------------------
+    def _build(self, plan: StepPlan, timeline: Timeline, phases, angles) -> FeetTrajectories:
+        N = timeline.total
+        feet = {}
+        for side in (LEFT, -LEFT):
+            p0 = plan.initial(side)
+            pos = np.zeros((N, 3))
+            pos[:, 0], pos[:, 1] = p0.x, p0.y
+            feet[side] = {"pos": pos, "yaw": np.full(N, p0.yaw), "pitch": np.zeros(N),
+                          "contact": np.ones(N, dtype=bool)}
+        # the pitch [rad] and its rate [rad/s] each foot has when it next lifts off
+        lift_state = {LEFT: (0.0, 0.0), -LEFT: (0.0, 0.0)}
+        T = timeline.period
+        for i, (st, ph) in enumerate(zip(plan.steps, timeline.swings)):
+            k0, th = phases[i], angles[i]
+            if k0 is not None and th is not None:
+                # on its toes from the toe phase until its own lift-off (the next swing's start)
+                self._on_toes(feet[-st.side], slice(k0, k0 + th.shape[0]), st.support, th)
+                rate = (th[-1] - th[-2]) / T if th.shape[0] > 1 else th[-1] / T
+                lift_state[-st.side] = (float(th[-1]), float(rate))
+            self._swing(feet[st.side], ph, st, T, *lift_state[st.side])
+            lift_state[st.side] = (0.0, 0.0)
+        trajs = {}
+        for side, d in feet.items():
+            # on its toes the toe segment is flat on the ground (θ = pitch); in the air it stays level
+            # while the foot turns back to flat, so that its tip never goes below the toe joint line
+            theta = np.maximum(d["pitch"], 0.0)
+            trajs[side] = FootTrajectory(d["pos"], d["yaw"], d["pitch"], d["contact"], {
+                "toe_angle": (theta, "rad", "sole"),
+                "toe_joint": (np.array([self.toe.position, self.toe.length, self.toe.kp, self.toe.kd]),
+                              "m, m, N.m/rad, N.m.s/rad", "sole")})
+        return FeetTrajectories(left=trajs[LEFT], right=trajs[-LEFT])
+
+    def _place(self, d: dict, sl: slice, line: np.ndarray, z: np.ndarray, yaw: np.ndarray, pitch: np.ndarray) -> None:
+        """Sole frame origin = toe line point − R_z(yaw)·R_y(pitch)·(x_toe, 0, 0)."""
+        xj = self.toe.position
+        d["pos"][sl, 0] = line[:, 0] - np.cos(yaw) * xj * np.cos(pitch)
+        d["pos"][sl, 1] = line[:, 1] - np.sin(yaw) * xj * np.cos(pitch)
+        d["pos"][sl, 2] = z + xj * np.sin(pitch)
+        d["yaw"][sl] = yaw
+        d["pitch"][sl] = pitch
+
+    def _on_toes(self, d: dict, sl: slice, pose: Pose2D, pitch: np.ndarray) -> None:
+        n = pitch.shape[0]
+        line = np.repeat(sole_point(pose, self.toe.position)[None, :], n, axis=0)
+        self._place(d, sl, line, np.zeros(n), np.full(n, pose.yaw), pitch)
+
+    def _swing(self, d: dict, ph, st: Footstep, period: float, theta0: float, rate0: float) -> None:
+        """One swing of the toe joint line on the polynomial feet's path; the foot turns about it.
+
+        A foot that leaves its toes at pitch ``theta0`` [rad] turning at ``rate0`` [rad/s] turns
+        back to flat by 60 % of the swing (a quintic that starts at that pitch and rate and ends at
+        rest); its toe line rises by the toe's length·sin(pitch) above the polynomial feet's path
+        (fully from 15 % of the swing on), so that the toe clears the ground.
+        """
+        n, tss = ph.n_ss, st.tss
+        t = np.arange(1, n + 1) * period
+        M = MODULATION * tss
+        E = 0.5 * (tss - M)
+        bxy = quintic_blend((t - E) / M)
+        u = np.clip(t / tss, 0.0, 1.0)
+        z = 16.0 * self.step_height * u * u * (1.0 - u) ** 2
+        yaw = st.start.yaw + (st.target.yaw - st.start.yaw) * cubic_blend((t - E) / M)
+        if theta0 > 0.0:
+            u0, u1 = SWING_SHARES
+            r = np.clip(u / u1, 0.0, 1.0)
+            pitch = theta0 * (1.0 - quintic_blend(r)) + rate0 * u1 * tss * _hermite_velocity(r)
+            # The toe segment, which the flat-footed model welds to the pitched sole, is below the
+            # ground by length·sin(pitch) while the foot rests on its toes; in the air the toe line
+            # rises by that much above the polynomial path (fully from 15 % of the swing on), so
+            # that the rigid foot of the multibody model and of the replay clears the ground.
+            z = z + self.toe.length * np.sin(np.maximum(pitch, 0.0)) * quintic_blend(u / u0)
+        else:
+            pitch = np.zeros(n)
+        a, b = sole_point(st.start, self.toe.position), sole_point(st.target, self.toe.position)
+        line = a[None, :] + bxy[:, None] * (b - a)[None, :]
+        sl = slice(ph.ss, ph.end)
+        self._place(d, sl, line, z, yaw, pitch)
+        d["contact"][sl] = False
+        # after landing the foot stays flat on its target until it next moves
+        d["pos"][ph.end:, 0], d["pos"][ph.end:, 1], d["pos"][ph.end:, 2] = st.target.x, st.target.y, 0.0
+        d["yaw"][ph.end:] = st.target.yaw
+        d["pitch"][ph.end:] = 0.0
+
+
+def _hermite_velocity(s: np.ndarray) -> np.ndarray:
+    """s − 6s³ + 8s⁴ − 3s⁵: unit slope at 0, zero value at 0 and 1, zero slope and curvature at 1."""
+    return s * (1.0 + s * s * (-6.0 + s * (8.0 - 3.0 * s)))
+
+
+def _cut(f: FootTrajectory, rows: int) -> FootTrajectory:
+    extra = {k: (v[0][:rows] if v[0].shape[0] == f.contact.shape[0] else v[0], v[1], v[2])
+             for k, v in f.extra.items()}
+    return FootTrajectory(f.position[:rows], f.yaw[:rows], f.pitch[:rows], f.contact[:rows], extra)
+
+
+register_algorithm(Algorithm(
+    ALGORITHM, "passive toe-joint gait: heel-to-toe ZMP, support heel lifted by the toe angle of eqs. 12-14, "
+               "preview control, second (multibody) stage",
+    zmp_reference="Kajita toe heuristic", feet=NAME, posture="waist bound to the CoM"))
