@@ -142,3 +142,51 @@ def test_show_without_display_still_writes(point_mass, tmp_path):
     r = hwpg("plot", point_mass, "-o", tmp_path, "--show", "--only", "feet")
     assert r.returncode == 0, r.stderr
     assert (tmp_path / "feet.png").exists() and "--show ignored" in r.stderr
+
+
+def _labels(draw, data) -> list[str]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig = plt.figure()
+    try:
+        draw(fig, data)
+        return [h.get_label() for ax in fig.axes for h in ax.get_legend_handles_labels()[0]]
+    finally:
+        plt.close(fig)
+
+
+def test_step_over_plan_draws_the_obstacle_in_the_top_view_and_the_foot_heights(planned):
+    from hwpg_cli.plot.data import load_plot_data
+    from hwpg_cli.plot.timeseries import draw_feet, inside_polygon
+    from hwpg_cli.plot.topview import draw_top_view
+
+    data = load_plot_data(planned("commands/talos-listing2.txt"))
+    assert data.obstacles is not None and data.obstacles.shape == (1, 8, 3)
+    top = _labels(draw_top_view, data)
+    assert "obstacle (0.12 m high)" in top
+    heights = _labels(draw_feet, data)
+    assert "obstacle top, 0.12 m" in heights and "obstacle (a sole above it)" in heights
+    # the shading marks samples where a sole frame is over the box: both feet pass over it
+    for side in ("left", "right"):
+        assert inside_polygon(data.obstacles[0, :4, :2], data.feet[side][:, :2]).any()
+
+
+def test_pbw_plan_draws_its_constraint_polygons(planned):
+    from hwpg_cli.plot.data import load_plot_data
+    from hwpg_cli.plot.topview import draw_top_view
+
+    data = load_plot_data(planned("commands/talos-listing3.txt"))
+    assert data.pbw_polygons and all(p.shape[0] >= 4 for p in data.pbw_polygons)
+    assert "PBW constraint polygon" in _labels(draw_top_view, data)
+
+
+def test_a_flat_walk_draws_no_obstacle(walk):
+    from hwpg_cli.plot.data import load_plot_data
+    from hwpg_cli.plot.topview import draw_top_view
+
+    data = load_plot_data(walk)
+    assert data.obstacles is None and data.pbw_polygons is None
+    assert not any("obstacle" in s or "PBW" in s for s in _labels(draw_top_view, data))

@@ -75,6 +75,10 @@ class PlotData:
     waist: np.ndarray | None = None  # (N, 3) from /joints/q
     joints: Joints | None = None
     simulation: Simulation | None = None
+    #: (K, 8, 3) corners of the obstacles of a step-over plan (``/obstacles/corners``) [m]
+    obstacles: np.ndarray | None = None
+    #: the distinct support polygons of a PBW plan (``/pbw/polygons``), each (v, 2) [m]
+    pbw_polygons: list[np.ndarray] | None = None
     notes: list[str] = field(default_factory=list)  # what could not be read (non-fatal)
 
     @property
@@ -176,6 +180,17 @@ def _load(f, path: Path) -> PlotData:
         data.joints = _leg_joints(f, q, data)
     if "simulation" in f:
         data.simulation = _simulation(f["simulation"], n, data)
+    if "obstacles/corners" in f:
+        corners = _read(f, "obstacles/corners", None)
+        if corners.ndim != 3 or corners.shape[1:] != (8, 3):
+            raise TrajectoryFileError(f"/obstacles/corners has shape {corners.shape}, expected (K, 8, 3)")
+        data.obstacles = corners
+    if "pbw/polygons" in f and "pbw/vertex_count" in f:
+        polys = _read(f, "pbw/polygons", None)
+        count = _read(f, "pbw/vertex_count", polys.shape[0], dtype=int)
+        if polys.ndim != 3 or polys.shape[2] != 2 or (count < 0).any() or (count > polys.shape[1]).any():
+            raise TrajectoryFileError(f"/pbw/polygons {polys.shape} and /pbw/vertex_count do not match")
+        data.pbw_polygons = [polys[i, :c] for i, c in enumerate(count) if c >= 3]
     return data
 
 

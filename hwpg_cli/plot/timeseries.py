@@ -39,6 +39,14 @@ def draw_com_zmp_xy(fig, data) -> list[str]:
     return notes
 
 
+def inside_polygon(corners: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """(n,) whether the (n, 2) points are inside the convex polygon of (m, 2) corners (either winding)."""
+    edges = np.roll(corners, -1, axis=0) - corners
+    rel = points[:, None, :] - corners[None, :, :]
+    cross = edges[None, :, 0] * rel[:, :, 1] - edges[None, :, 1] * rel[:, :, 0]
+    return (cross >= 0).all(axis=1) | (cross <= 0).all(axis=1)
+
+
 def draw_feet(fig, data) -> list[str]:
     """Figure 3: foot heights z(t), and the sole pitch when ``:omega`` ≠ 0."""
     notes = []
@@ -50,6 +58,17 @@ def draw_feet(fig, data) -> list[str]:
     shade_support(ax, phases)
     for side in ("left", "right"):
         ax.plot(t, data.feet[side][:, 2] * MM, color=COLORS[side], lw=1.5, label=f"{side} sole height")
+    for n, box in enumerate(data.obstacles if data.obstacles is not None else ()):
+        # the obstacle's top, while a sole frame is over its footprint
+        top = box[4:, 2].max()
+        over = np.zeros(t.shape[0], dtype=bool)
+        for side in ("left", "right"):
+            over |= inside_polygon(box[:4, :2], data.feet[side][:, :2])
+        ax.fill_between(t, 0.0, top * MM, where=over, step="mid", facecolor=(0.35, 0.25, 0.15, 0.25),
+                        hatch="//", edgecolor=(0.35, 0.25, 0.15, 0.6), lw=0.0,
+                        label="obstacle (a sole above it)" if n == 0 else None)
+        ax.axhline(top * MM, color=(0.35, 0.25, 0.15), lw=0.8, ls="--",
+                   label=f"obstacle top, {top:.2f} m" if n == 0 else None)
     ax.set_ylabel("z [mm]")
     ax.set_title("sole frame heights")
     legend(ax, loc="upper left")

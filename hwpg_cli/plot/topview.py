@@ -50,7 +50,11 @@ def double_support_pairs(fs) -> list[tuple[int, int]]:
 
 
 def draw_top_view(fig, data, ax=None, numbers: bool = True) -> list[str]:
-    """Footprints (numbered in order), double-support polygons, ZMP reference, multibody ZMP, CoM."""
+    """Footprints (numbered in order), double-support polygons, ZMP reference, multibody ZMP, CoM.
+
+    And what a plan has besides: the obstacle's footprint (step-over plans), the QP's
+    constraint polygons (PBW plans).
+    """
     from matplotlib.colors import to_rgba
     from matplotlib.patches import Polygon
 
@@ -83,7 +87,17 @@ def draw_top_view(fig, data, ax=None, numbers: bool = True) -> list[str]:
         for side, code in (("left", 1), ("right", -1)):
             m = fs.side == code
             ax.plot(fs.position[m, 0], fs.position[m, 1], "s", color=COLORS[side], label=f"{side} footstep")
-    ax.plot(data.zmp_ref[:, 0], data.zmp_ref[:, 1], color=COLORS["zmp_ref"], lw=1.6, label="ZMP reference", zorder=3)
+    for n, poly in enumerate(data.pbw_polygons or ()):
+        ax.add_patch(Polygon(poly, closed=True, fill=False, edgecolor=COLORS["zmp_ref"], lw=0.6, ls=":",
+                             label="PBW constraint polygon" if n == 0 else None, zorder=2))
+    if data.obstacles is not None:
+        for n, box in enumerate(data.obstacles):
+            ax.add_patch(Polygon(box[:4, :2], closed=True, facecolor=(0.35, 0.25, 0.15, 0.35), hatch="//",
+                                 edgecolor=(0.35, 0.25, 0.15), lw=1.2,
+                                 label=f"obstacle ({box[4:, 2].max() - box[:4, 2].min():.2f} m high)" if n == 0
+                                 else None, zorder=1))
+    label = "ZMP reference" + (" (planned by the QP)" if data.pbw_polygons else "")
+    ax.plot(data.zmp_ref[:, 0], data.zmp_ref[:, 1], color=COLORS["zmp_ref"], lw=1.6, label=label, zorder=3)
     if data.zmp_mb is not None:
         ax.plot(data.zmp_mb[:, 0], data.zmp_mb[:, 1], color=COLORS["zmp_mb"], lw=0.9, label="multibody ZMP",
                 zorder=4)
