@@ -783,6 +783,11 @@ def _piqp(qp: SparseQP):
     s = piqp.SparseSolver()
     s.settings.eps_abs = 1e-9
     s.settings.eps_rel = 1e-10
+    # The KKT system with the equality rows (the dynamics) condensed into the Hessian block:
+    # the same answer (3e-13) with a smaller factorisation, 24 % faster on listing 3 (docs/pbw.md).
+    cond = getattr(getattr(piqp, "KKTSolver", None), "sparse_ldlt_eq_cond", None)
+    if cond is not None:
+        s.settings.kkt_solver = cond
     s.setup(qp.P, qp.c, qp.A, qp.b, qp.G, qp.hl, qp.hu)
     status = s.solve()
     ok = status == piqp.PIQP_SOLVED
