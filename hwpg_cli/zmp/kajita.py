@@ -25,6 +25,34 @@ def cubic_blend(s: np.ndarray) -> np.ndarray:
     return s * s * (3.0 - 2.0 * s)
 
 
+def start_standing(sm: ChunkSmoother, plan: StepPlan, timeline: Timeline, yaw: np.ndarray) -> float:
+    """Push the initial standing (the ZMP on its start point) into ``sm``; the yaw there; return it [rad]."""
+    start = np.array([plan.zmp_start.x, plan.zmp_start.y])
+    sm.push(np.repeat(start[None, :], timeline.start, axis=0), initial=True)
+    yaw[: timeline.start] = plan.zmp_start.yaw
+    return plan.zmp_start.yaw
+
+
+def swing_yaw(yaw: np.ndarray, ph, st, period: float, th: float) -> float:
+    """Fill the yaw of one step's double and single support; return the yaw at its end [rad]."""
+    yaw[ph.ds:ph.ss] = th
+    # jrl-walkgen evaluates the cubic at k·T, k = 0 … n−1 (it ends just short of the target).
+    s = np.arange(ph.n_ss) * period / st.tss
+    yaw[ph.ss:ph.end] = th + cubic_blend(s) * (st.target.yaw - th)
+    return float(yaw[ph.end - 1])
+
+
+def end_standing(sm: ChunkSmoother, timeline: Timeline, yaw: np.ndarray, th: float, mid: np.ndarray) -> None:
+    """Push the end phase: a linear move to ``mid`` (the feet's midpoint), then standing there."""
+    z0 = sm.last.copy()
+    n_move = timeline.end_hold - timeline.end_move
+    k = np.arange(1, n_move + 1)[:, None]
+    move = z0 + k * (mid - z0) / n_move
+    hold = np.repeat(mid[None, :], timeline.total - timeline.end_hold, axis=0)
+    sm.push(np.concatenate((move, hold)))
+    yaw[timeline.end_move:] = th
+
+
 @register_zmp_reference
 class KajitaZmpReference:
     """The heuristic ZMP reference: the centre of the support foot, smoothed transfers."""
@@ -39,10 +67,7 @@ class KajitaZmpReference:
         T = timeline.period
         sm = ChunkSmoother(T, timeline.total)
         yaw = np.empty(timeline.total)
-        start = np.array([plan.zmp_start.x, plan.zmp_start.y])
-        sm.push(np.repeat(start[None, :], timeline.start, axis=0), initial=True)
-        yaw[: timeline.start] = plan.zmp_start.yaw
-        th = plan.zmp_start.yaw
+        th = start_standing(sm, plan, timeline, yaw)
         for st, ph in zip(plan.steps, timeline.swings):
             z0 = sm.last.copy()
             target = np.array([st.zmp_support.x, st.zmp_support.y])
@@ -50,20 +75,10 @@ class KajitaZmpReference:
             ramp = z0 + k * (target - z0) / ph.n_ds
             hold = np.repeat(target[None, :], ph.n_ss, axis=0)
             sm.push(np.concatenate((ramp, hold)))
-            yaw[ph.ds:ph.ss] = th
-            # jrl-walkgen evaluates the cubic at k·T, k = 0 … n−1 (it ends just short of the target).
-            s = np.arange(ph.n_ss) * T / st.tss
-            yaw[ph.ss:ph.end] = th + cubic_blend(s) * (st.target.yaw - th)
-            th = yaw[ph.end - 1]
+            th = swing_yaw(yaw, ph, st, T, th)
         last = plan.steps[-1]
-        z0 = sm.last.copy()
         mid = 0.5 * np.array([last.zmp_support.x + last.zmp_target.x, last.zmp_support.y + last.zmp_target.y])
-        n_move = timeline.end_hold - timeline.end_move
-        k = np.arange(1, n_move + 1)[:, None]
-        move = z0 + k * (mid - z0) / n_move
-        hold = np.repeat(mid[None, :], timeline.total - timeline.end_hold, axis=0)
-        sm.push(np.concatenate((move, hold)))
-        yaw[timeline.end_move:] = th
+        end_standing(sm, timeline, yaw, th, mid)
         return ZmpReference(xy=sm.out, yaw=yaw)
 
 

@@ -40,7 +40,7 @@ from hwpg_cli.language.registry import REGISTRY
 from hwpg_cli.steps.footsteps import StepPlan
 from hwpg_cli.steps.timeline import Timeline
 from hwpg_cli.zmp.base import ZmpReference, register_zmp_reference
-from hwpg_cli.zmp.kajita import cubic_blend
+from hwpg_cli.zmp.kajita import end_standing, start_standing, swing_yaw
 from hwpg_cli.zmp.smoothing import LOOKAHEAD, ChunkSmoother, sin2_window
 
 NAME = "Kajita toe heuristic"
@@ -114,10 +114,7 @@ class ToeZmpReference:
         centre_x = 0.5 * (sole.xmin + sole.xmax)
         sm = ChunkSmoother(T, timeline.total)
         yaw = np.empty(timeline.total)
-        start = np.array([plan.zmp_start.x, plan.zmp_start.y])
-        sm.push(np.repeat(start[None, :], timeline.start, axis=0), initial=True)
-        yaw[: timeline.start] = plan.zmp_start.yaw
-        th = plan.zmp_start.yaw
+        th = start_standing(sm, plan, timeline, yaw)
         steps = toe_steps(plan)
         after_toe = False
         for st, ph, toe_step in zip(plan.steps, timeline.swings, steps):
@@ -139,20 +136,11 @@ class ToeZmpReference:
             slope = first + k * (last - first) / max(n_slope, 1)
             hold = np.repeat(last[None, :], ph.n_ss - n_slope, axis=0)
             sm.push(np.concatenate((ramp, on_heel, slope, hold)))
-            yaw[ph.ds:ph.ss] = th
-            s = np.arange(ph.n_ss) * T / st.tss
-            yaw[ph.ss:ph.end] = th + cubic_blend(s) * (st.target.yaw - th)
-            th = yaw[ph.end - 1]
+            th = swing_yaw(yaw, ph, st, T, th)
             after_toe = toe_step
         last_step = plan.steps[-1]
-        z0 = sm.last.copy()
         mid = 0.5 * (sole_point(last_step.support, centre_x, yc) + sole_point(last_step.target, centre_x, yc))
-        n_move = timeline.end_hold - timeline.end_move
-        k = np.arange(1, n_move + 1)[:, None]
-        move = z0 + k * (mid - z0) / n_move
-        hold = np.repeat(mid[None, :], timeline.total - timeline.end_hold, axis=0)
-        sm.push(np.concatenate((move, hold)))
-        yaw[timeline.end_move:] = th
+        end_standing(sm, timeline, yaw, th, mid)
         return ZmpReference(xy=sm.out, yaw=yaw, extra={"toe_steps": steps})
 
 
