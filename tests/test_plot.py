@@ -160,8 +160,9 @@ def _labels(draw, data) -> list[str]:
 
 def test_step_over_plan_draws_the_obstacle_in_the_top_view_and_the_foot_heights(planned):
     from hwpg_cli.plot.data import load_plot_data
-    from hwpg_cli.plot.timeseries import draw_feet, inside_polygon
+    from hwpg_cli.plot.timeseries import draw_feet
     from hwpg_cli.plot.topview import draw_top_view
+    from hwpg_cli.validation.geometry import convex_hull, signed_distance
 
     data = load_plot_data(planned("commands/talos-listing2.txt"))
     assert data.obstacles is not None and data.obstacles.shape == (1, 8, 3)
@@ -171,7 +172,7 @@ def test_step_over_plan_draws_the_obstacle_in_the_top_view_and_the_foot_heights(
     assert "obstacle top, 0.12 m" in heights and "obstacle (a sole above it)" in heights
     # the shading marks samples where a sole frame is over the box: both feet pass over it
     for side in ("left", "right"):
-        assert inside_polygon(data.obstacles[0, :4, :2], data.feet[side][:, :2]).any()
+        assert (signed_distance(convex_hull(data.obstacles[0, :4, :2]), data.feet[side][:, :2]) >= 0).any()
 
 
 def test_pbw_plan_draws_its_constraint_polygons(planned):

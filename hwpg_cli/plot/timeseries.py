@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from hwpg_cli.plot.style import COLORS, legend, rms, shade_support, suptitle, support_phases
+from hwpg_cli.validation.geometry import convex_hull, signed_distance
 
 MM = 1e3
 
@@ -39,14 +40,6 @@ def draw_com_zmp_xy(fig, data) -> list[str]:
     return notes
 
 
-def inside_polygon(corners: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """(n,) whether the (n, 2) points are inside the convex polygon of (m, 2) corners (either winding)."""
-    edges = np.roll(corners, -1, axis=0) - corners
-    rel = points[:, None, :] - corners[None, :, :]
-    cross = edges[None, :, 0] * rel[:, :, 1] - edges[None, :, 1] * rel[:, :, 0]
-    return (cross >= 0).all(axis=1) | (cross <= 0).all(axis=1)
-
-
 def draw_feet(fig, data) -> list[str]:
     """Figure 3: foot heights z(t), and the sole pitch when ``:omega`` ≠ 0."""
     notes = []
@@ -61,9 +54,10 @@ def draw_feet(fig, data) -> list[str]:
     for n, box in enumerate(data.obstacles if data.obstacles is not None else ()):
         # the obstacle's top, while a sole frame is over its footprint
         top = box[4:, 2].max()
+        footprint = convex_hull(box[:4, :2])
         over = np.zeros(t.shape[0], dtype=bool)
         for side in ("left", "right"):
-            over |= inside_polygon(box[:4, :2], data.feet[side][:, :2])
+            over |= signed_distance(footprint, data.feet[side][:, :2]) >= 0.0
         ax.fill_between(t, 0.0, top * MM, where=over, step="mid", facecolor=(0.35, 0.25, 0.15, 0.25),
                         hatch="//", edgecolor=(0.35, 0.25, 0.15, 0.6), lw=0.0,
                         label="obstacle (a sole above it)" if n == 0 else None)

@@ -154,14 +154,6 @@ class CheckContext:
             self._cache[key] = Foot(side, p, R, c)
         return self._cache[key]
 
-    def foot_corners(self, side: str) -> np.ndarray | None:
-        """(N, 4, 3) world corners of the sole rectangle of ``side`` from ``/feet``."""
-        local = self.sole_corners_local()
-        if local is None:
-            return None
-        f = self.foot(side)
-        return world_corners(f.position, f.rotation, local)
-
     def foot_points(self, side: str) -> tuple[np.ndarray, np.ndarray] | None:
         """The outline of a foot and which of its points bear on the ground while it is in contact.
 
