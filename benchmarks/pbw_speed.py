@@ -36,6 +36,7 @@ SCRIPT = ROOT / "commands" / "talos-listing3.txt"
 #: (horizon, solver, label); "daqp-cold" is the generic form on daqp.solve
 CASES = [
     ("receding", "daqp", "daqp (structured, default)"),
+    ("whole", "banded", "banded active set (default, whole)"),
     ("whole", "piqp", "piqp"),
     ("whole", "clarabel", "clarabel"),
     ("whole", "osqp", "osqp"),
@@ -44,7 +45,8 @@ CASES = [
     ("receding", "quadprog", "quadprog, generic QP"),
     ("receding", "proxsuite", "proxsuite dense, generic QP, warm"),
 ]
-QUICK = {"daqp", "piqp"}
+MODULE = {"daqp-cold": "daqp", "banded": "scipy"}  # the Python module a solver needs
+QUICK = {"daqp", "banded", "piqp"}
 SLOW = {("whole", "proxsuite")}  # 250 s for one solve: only with --all
 
 
@@ -91,7 +93,7 @@ def child(horizon: str, solver: str, repeat: int, robot: str) -> dict:
     times, out = [], None
     t_import = 0.0
     t0 = time.perf_counter()
-    __import__({"daqp-cold": "daqp"}.get(solver, solver))
+    __import__(MODULE.get(solver, solver))
     t_import = time.perf_counter() - t0
     for _ in range(1 + repeat):
         t0 = time.perf_counter()
@@ -138,7 +140,7 @@ def main() -> None:
     print("|" + "|".join("-" * (len(c)) for c in head.split("|")[1:-1]) + "|")
     ref: dict = {}
     for horizon, solver, label in CASES:
-        mod = {"daqp-cold": "daqp"}.get(solver, solver)
+        mod = MODULE.get(solver, solver)
         if (a.quick and solver not in QUICK) or ((horizon, solver) in SLOW and not a.all):
             continue
         if importlib.util.find_spec(mod) is None:

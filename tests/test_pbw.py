@@ -177,17 +177,61 @@ def test_eq19_min_jerk_ends_at_rest():
 
 
 def test_whole_walk_solvers_agree():
-    jerks = {}
-    for name in ("piqp", "clarabel"):
+    """The interior-point solvers agree to 1e-6 m; the banded active set (the default of HORIZON whole)
+    to 1e-5 m: its B-spline form loses digits in the slow CoM motions (docs/pbw.md: 2.5 µm measured on
+    Talos's listing 3) but satisfies the constraints and the rest at the end as exactly as the others."""
+    com_of = {}
+    for name in ("banded", "piqp", "clarabel"):
         if not BACKENDS[("whole", name)].available():
             continue
         com, gen, _, polys = stage1(LISTING3["hrp2-lipm"], "hrp2-lipm", f"setpbwparameters=HORIZON,whole,SOLVER,{name}")
-        assert gen.stats.mode == "whole" and gen.stats.qps == 1
-        assert polys.violation(com.zmp_reference).max() < TOL
+        assert gen.stats.mode == "whole" and gen.stats.qps == 1 and gen.stats.backend == name
+        assert polys.violation(com.zmp_reference).max() < 1e-9
+        assert np.abs(com.velocity[-1]).max() < 1e-9 and np.abs(com.acceleration[-1]).max() < 1e-9
+        com_of[name] = com.position
+    assert np.abs(com_of["banded"] - com_of["piqp"]).max() < 1e-5
+    if "clarabel" in com_of:
+        assert np.abs(com_of["piqp"] - com_of["clarabel"]).max() < 1e-6
+
+
+def test_whole_walk_default_is_the_banded_active_set_and_hands_over_to_piqp():
+    """β ≥ BETA_MIN: the banded active set solves it; eq. 19 (β = 0) and a small β go to piqp, with the same
+    guarantees (ZMP inside, rest at the end), and the stats say so."""
+    from hwpg_cli.com.pbw import banded
+
+    com, gen, _, polys = stage1(LISTING3["hrp2-lipm"], "hrp2-lipm", "setpbwparameters=HORIZON,whole")
+    assert gen.stats.backend == "banded" and "fallback" not in gen.stats.extra
+    assert 0 < gen.stats.active[0] <= banded.MAX_ACTIVE
+    for weights in ("FORMULATION,eq19", f"WEIGHTS,0,{banded.BETA_MIN / 2:g}"):
+        com, gen, _, polys = stage1(LISTING3["hrp2-lipm"], "hrp2-lipm", f"setpbwparameters=HORIZON,whole,{weights}")
+        assert gen.stats.backend == "piqp" and gen.stats.extra["fallback"] == "piqp"
+        assert polys.violation(com.zmp_reference).max() < 1e-9
         assert np.abs(com.velocity[-1]).max() < 1e-9
-        jerks[name] = com.position
-    if len(jerks) == 2:
-        assert np.abs(jerks["piqp"] - jerks["clarabel"]).max() < 1e-6
+
+
+def test_banded_form_is_the_jerk_model():
+    """Independent of any solver: B-spline coefficients → the QP's rows and the jerks it reports. The ZMP
+    rows evaluated on random coefficients equal the ZMP of the cart-table states obtained by integrating
+    those jerks exactly (integrate_jerk), and the rest rows equal the final velocity and acceleration."""
+    from hwpg_cli.com.pbw import banded
+
+    rng = np.random.default_rng(3)
+    T, r, h, M = 0.005, 2, 0.08, 40
+    x0 = np.array([[0.01, -0.02], [0.1, 0.05], [0.3, -0.2]])  # position, velocity, acceleration of x and y
+    box = make_polygon(np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]]), Phase("single", 1, "box"))
+    from hwpg_cli.com.pbw.constraints import SupportPolygons
+
+    polys = SupportPolygons((box,), np.zeros(M * r, dtype=np.int32), T)
+    qp = banded.banded_qp(T, r, h, M, 1.0, 1.0, x0, np.zeros((M, 2)), polys, np.ones(M * r, bool))
+    w = rng.normal(scale=0.01, size=2 * M)
+    states = integrate_jerk(T, r, x0, qp.jerks(w))  # (M·r, 3, 2)
+    zmp = states[:, 0, :] - h * states[:, 2, :]
+    # Each row reads n·p(k) ≤ 1 for the box's four sides (the known coefficients moved into the bound).
+    value = np.einsum("ij,ij->i", qp.normal[qp.ne:], zmp[qp.sample[qp.ne:]])
+    np.testing.assert_allclose(qp.G[qp.ne:] @ w - qp.b[qp.ne:], value - 1.0, atol=1e-9)
+    assert qp.G.shape[0] - qp.ne == 4 * M * r
+    np.testing.assert_allclose(qp.G[:qp.ne] @ w, [states[-1, 1, 0], states[-1, 2, 0], states[-1, 1, 1],
+                                                   states[-1, 2, 1]], atol=1e-9)
 
 
 def test_turned_feet_couple_x_and_y():

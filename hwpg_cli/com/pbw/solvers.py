@@ -42,6 +42,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg
 
+from hwpg_cli.com.pbw import banded
 from hwpg_cli.com.pbw.constraints import SupportPolygons
 from hwpg_cli.com.pbw.formulation import (Criterion, Prediction, SparseQP, eq18_law, prediction,
                                           whole_walk_qp, z_form)
@@ -81,7 +82,9 @@ class Walk:
     """A PBW problem over a whole walk.
 
     Attributes:
-        pred: prediction matrices over the horizon (N periods, r control periods each).
+        T: control period [s]; r: control periods per QP period; N: horizon [QP periods];
+            h: z_c / g [s²]. ``pred`` is the prediction matrices over the horizon, built when
+            first asked for (the whole-walk forms do not need them).
         criterion: eq. 18/19/20 and weights.
         polygons: the support polygons per control sample.
         zref: (samples, 2) the heuristic ZMP at every control sample (sample k at (k+1)·T),
@@ -93,7 +96,10 @@ class Walk:
             sample k of the walk is sample k + offset of the timeline.
     """
 
-    pred: Prediction
+    T: float
+    r: int
+    N: int
+    h: float
     criterion: Criterion
     polygons: SupportPolygons
     zref: np.ndarray
@@ -102,16 +108,19 @@ class Walk:
     every_sample: bool = True
     offset: int = 0
 
+    @property
+    def pred(self) -> Prediction:
+        return prediction(self.T, self.r, self.N, self.h)  # cached
+
     def node_ref(self, start: int, count: int) -> np.ndarray:
         """Heuristic ZMP (count, 2) at the QP samples start+1 … start+count (sample j at control sample j·r − 1)."""
-        r = self.pred.r
-        return self.zref[(np.arange(start + 1, start + count + 1) * r) - 1]
+        return self.zref[(np.arange(start + 1, start + count + 1) * self.r) - 1]
 
     def constrained(self, samples: int) -> np.ndarray:
         """Whether each control sample is a constrained one."""
         if self.every_sample:
             return np.ones(samples, bool)
-        return (np.arange(samples) % self.pred.r) == self.pred.r - 1
+        return (np.arange(samples) % self.r) == self.r - 1
 
 
 @dataclass(frozen=True)
@@ -141,7 +150,7 @@ class Backend:
 
 
 BACKENDS: dict[tuple[str, str], Backend] = {}
-DEFAULT_BACKEND = {"receding": "daqp", "whole": "piqp"}
+DEFAULT_BACKEND = {"receding": "daqp", "whole": "banded"}
 
 
 def register_backend(b: Backend) -> Backend:
@@ -169,7 +178,7 @@ def get_backend(mode: str, name: str) -> Backend:
 
 def rejected(walk: Walk, qp_start: float | None, sample: int, why: str = "") -> PlanRejected:
     """The PlanRejected of an infeasible walk: when the ZMP can no longer stay inside, and the step there."""
-    T = walk.pred.T
+    T = walk.T
     idx = walk.polygons.extended(sample + 1)[sample]
     phase = walk.polygons.polygons[idx].phase
     planned = f" (QP planned at t = {qp_start + walk.offset * T:.3f} s)" if qp_start is not None else ""
@@ -741,10 +750,10 @@ register_backend(Backend("proxsuite", "receding", "proxsuite", "proxsuite dense,
 
 def _whole(name: str, solve) -> Callable[[Walk], tuple[np.ndarray, SolveStats]]:
     def run(walk: Walk) -> tuple[np.ndarray, SolveStats]:
-        pred1 = prediction(walk.pred.T, walk.pred.r, 1, walk.pred.h)
+        pred1 = prediction(walk.T, walk.r, 1, walk.h)
         zref = walk.node_ref(0, walk.M)
         qp = whole_walk_qp(pred1, walk.criterion, walk.x0, zref, walk.polygons, walk.M,
-                           walk.constrained(walk.M * walk.pred.r))
+                           walk.constrained(walk.M * walk.r))
         z, it, ok = solve(qp)
         stats = SolveStats(name, "whole", qps=1, iterations=it)
         if not ok:
@@ -755,9 +764,9 @@ def _whole(name: str, solve) -> Callable[[Walk], tuple[np.ndarray, SolveStats]]:
 
 def _whole_infeasible(walk: Walk, solve) -> PlanRejected:
     """Bisection on the number of constrained control samples of the whole walk."""
-    pred1 = prediction(walk.pred.T, walk.pred.r, 1, walk.pred.h)
+    pred1 = prediction(walk.T, walk.r, 1, walk.h)
     zref = walk.node_ref(0, walk.M)
-    n = walk.M * walk.pred.r
+    n = walk.M * walk.r
     base = walk.constrained(n)
 
     def feasible(upto: int) -> bool:
@@ -841,7 +850,28 @@ def _proxsuite_sparse(qp: SparseQP):
     return s.results.x, int(s.results.info.iter), ok
 
 
-register_backend(Backend("piqp", "whole", "piqp", "interior point, sparse LDLᵀ of the banded KKT (default)",
+def _banded_whole(walk: Walk) -> tuple[np.ndarray, SolveStats]:
+    """The B-spline form on a banded Hessian, dual active set (:mod:`~hwpg_cli.com.pbw.banded`);
+    where that does not apply (small β, many binding rows, infeasible) piqp solves the walk."""
+    alpha, beta = walk.criterion.weights
+    res = None
+    if walk.criterion.constrained and walk.M >= 4 and beta >= banded.BETA_MIN:
+        qp = banded.banded_qp(walk.T, walk.r, walk.h, walk.M, alpha, beta, walk.x0, walk.node_ref(0, walk.M),
+                              walk.polygons, walk.constrained(walk.M * walk.r))
+        res = banded.solve(qp, beta)
+    if res is None:
+        jerks, stats = _whole("piqp", _piqp)(walk)
+        stats.extra["fallback"] = "piqp"
+        return jerks, stats
+    stats = SolveStats("banded", "whole", qps=1, iterations=res.iterations,
+                       active=np.array([res.active], dtype=np.int32))
+    return qp.jerks(res.w), stats
+
+
+register_backend(Backend("banded", "whole", "scipy",
+                         "dual active set on the B-spline form, banded Hessian factored once; piqp where it "
+                         "does not apply (default)", _banded_whole))
+register_backend(Backend("piqp", "whole", "piqp", "interior point, sparse LDLᵀ of the banded KKT",
                          _whole("piqp", _piqp)))
 register_backend(Backend("clarabel", "whole", "clarabel", "interior point (conic), sparse", _whole("clarabel",
                                                                                                   _clarabel)))

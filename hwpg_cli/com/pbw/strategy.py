@@ -257,6 +257,8 @@ class PbwQpCom:
         return cls(read_settings(ctx.state, ctx.params.period))
 
     def generate(self, problem: ComProblem) -> ComTrajectory:
+        if self.settings.horizon == "whole":  # a few banded or sparse factorisations: no BLAS threads to tame
+            return self._generate(problem)
         from hwpg_cli.com.pbw.blas import single_thread_blas
 
         with single_thread_blas():
@@ -264,7 +266,7 @@ class PbwQpCom:
 
     def _generate(self, problem: ComProblem) -> ComTrajectory:
         from hwpg_cli.com.pbw.constraints import support_polygons
-        from hwpg_cli.com.pbw.formulation import KAJITA_BETA, Criterion, prediction
+        from hwpg_cli.com.pbw.formulation import KAJITA_BETA, Criterion
         from hwpg_cli.com.pbw.solvers import Walk, solve_walk
 
         s, m, tl = self.settings, problem.model, problem.timeline
@@ -286,7 +288,7 @@ class PbwQpCom:
             crit = Criterion("eq18", 0.0, KAJITA_BETA)
         else:
             crit = Criterion(s.formulation, s.alpha, s.beta)
-        walk = Walk(prediction(T, r, N, h), crit, polys.shifted(o), ref[o:], x0, M, s.every_sample, o)
+        walk = Walk(T, r, N, h, crit, polys.shifted(o), ref[o:], x0, M, s.every_sample, o)
         jerks, self.stats = solve_walk(walk, s.horizon, s.solver)
         states = np.empty((rows, 3, 2))
         states[:o] = x0
