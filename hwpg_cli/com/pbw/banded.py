@@ -39,6 +39,8 @@ from scipy.linalg import lapack
 BETA_MIN = 100.0
 #: the working set may not grow beyond this many rows (then piqp solves the walk)
 MAX_ACTIVE = 150
+#: additions and drops together, a guard against cycling
+MAX_ITERATIONS = 4 * MAX_ACTIVE
 #: a ZMP row counts as violated beyond this [m]
 FEAS_TOL = 1e-11
 #: the final point must satisfy every row to this [m] and stationarity to this, relative
@@ -321,6 +323,8 @@ def solve(qp: BandedQP, beta: float) -> ActiveSetResult | None:
         lam_p = 0.0
         while True:
             iterations += 1
+            if iterations > MAX_ITERATIONS:
+                return False  # cycling on a degenerate working set: let piqp have it
             k = ws.k
             Ytg = ws.Yt[:k, cols[p]] @ vals[p] if k else np.zeros(0)
             rr = ws.solve(Ytg)

@@ -6,9 +6,11 @@ Two ways to cover a walk of M QP periods:
   QP period, of which only the first jerk is applied. Backends: ``daqp``
   (structured, the default), ``quadprog`` and ``proxsuite`` (generic dense, for
   comparison).
-- **whole walk**: one sparse QP over the M periods in multiple-shooting form (states
-  and jerks as variables, banded KKT system). Backends: ``piqp`` (the default),
-  ``clarabel``, ``osqp``, ``proxsuite``.
+- **whole walk**: one QP over the M periods. Backends: ``banded`` (the default: the
+  B-spline form of :mod:`~hwpg_cli.com.pbw.banded`, a dual active set on a banded
+  Hessian factored once, which hands the walks it does not fit to piqp), and on the
+  sparse multiple-shooting form (states and jerks as variables, banded KKT system)
+  ``piqp``, ``clarabel``, ``osqp``, ``proxsuite``.
 
 The structured receding backend (:class:`DaqpReceding`) exploits:
 

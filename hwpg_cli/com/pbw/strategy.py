@@ -162,7 +162,7 @@ REGISTRY.register(CommandSpec(
     repeat=True, default=_P_DEFAULT, apply=_keyword_apply("setpbwparameters", _parameter_keys),
     help="PBW QP (hwpg's): FORMULATION eq18|eq19|eq20 (paper's eqs.), WEIGHTS alpha (CoM velocity) beta "
          "(distance to the heuristic ZMP) of eq. 20 relative to the jerk, HORIZON receding|whole, "
-         "SOLVER auto|daqp|piqp|…, SAMPLES control|qp (where the ZMP is constrained); docs/pbw.md"), NAME)
+         "SOLVER auto|daqp|banded|piqp|…, SAMPLES control|qp (where the ZMP is constrained); docs/pbw.md"), NAME)
 
 
 # -- settings -----------------------------------------------------------------------------------
