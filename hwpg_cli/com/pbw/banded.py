@@ -17,13 +17,18 @@ The QP is solved by Goldfarb and Idnani's dual active-set method: start from the
 without the ZMP constraints (the end-at-rest rows active), add the most violated row, drop rows
 whose multiplier would become negative, until no row is violated. Each addition costs one banded
 solve; the working-set matrix :math:`S = C_A P^{-1} C_A^T` is kept as a Cholesky factor. That is
-fast when few rows bind: on listing 3 with the default weights 22 of 3924 rows do.
+fast when few rows bind: on listing 3 with the default weights 22 of its 7728 ZMP rows do.
+The updates are exact to about 1e-6 relative only (the curvatures below): once no row is violated,
+w is projected back onto the working set's rows, which makes them, and the rest at the end, hold
+to rounding; the optimum itself is good to a few µm of CoM.
 
 Its limits, where :func:`solve` returns None and the caller uses piqp instead: the Hessian's
 curvature spans :math:`64/T_{qp}^6` (the jerk, at the highest frequency) down to β (the
 reference, at the lowest), so below :data:`BETA_MIN` (eq. 19, small β) the factorisation is not
-trusted; more than :data:`MAX_ACTIVE` binding rows (the dense working-set factor grows); a walk
-shorter than four QP periods; and an infeasible QP (piqp's bisection then names the time).
+trusted; more than :data:`MAX_ACTIVE` binding rows (the dense working-set factor grows) or
+:data:`MAX_ITERATIONS` additions and drops (cycling); a walk shorter than four QP periods; a
+working set that loses its positive definiteness to rounding; and an infeasible QP (piqp's
+bisection then names the time).
 """
 
 from __future__ import annotations
@@ -31,7 +36,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 import scipy.sparse as sp
 from scipy.linalg import lapack
 
@@ -43,7 +47,7 @@ MAX_ACTIVE = 150
 MAX_ITERATIONS = 4 * MAX_ACTIVE
 #: a ZMP row counts as violated beyond this [m]
 FEAS_TOL = 1e-11
-#: the final point must satisfy every row to this [m] and stationarity to this, relative
+#: the answer must satisfy every ZMP row to this [m], and the rest at the end to this [m/s, m/s²]
 CHECK_TOL = 1e-9
 
 
@@ -275,6 +279,8 @@ class _WorkingSet:
         self.L[:, :] = 0.0
         if k > 1:
             Lk, info = lapack.dpotrf(self.S[:k - 1, :k - 1], lower=1, clean=1)
+            if info != 0:
+                raise np.linalg.LinAlgError("the working set lost its positive definiteness")
             self.L[:k - 1, :k - 1] = Lk
         return row
 
@@ -354,30 +360,33 @@ def solve(qp: BandedQP, beta: float) -> ActiveSetResult | None:
             inset[p] = True
             return True
 
-    for p in range(qp.ne):
-        if not add(p, True):
-            return None
-    for _ in range(3):  # GI's loop, then a projection that makes the working set exact, then again
-        while True:
+    try:
+        for p in range(qp.ne):
+            if not add(p, True):
+                return None
+        for _ in range(3):  # GI's loop, then a projection that makes the working set exact, then again
+            while True:
+                viol = G @ w - b
+                viol[inset] = -np.inf
+                p = int(np.argmax(viol))
+                if viol[p] <= FEAS_TOL:
+                    break
+                if not add(p, False):
+                    return None
+            # The rounding of the updates (P's curvatures span 1e10 and more) leaves the working set's
+            # rows satisfied to ~1e-8 only: project w back onto them (the correction is tiny, so is its error).
+            for _ in range(2):
+                k = ws.k
+                rows = ws.rows
+                res = np.einsum("ij,ij->i", vals[rows], w[cols[rows]]) - b[rows]
+                w = w - ws.solve(res) @ ws.Yt[:k]
             viol = G @ w - b
             viol[inset] = -np.inf
-            p = int(np.argmax(viol))
-            if viol[p] <= FEAS_TOL:
+            if viol.max() <= FEAS_TOL:
                 break
-            if not add(p, False):
-                return None
-        # The rounding of the updates (P's curvatures span 1e10 and more) leaves the working set's
-        # rows satisfied to ~1e-8 only: project w back onto them (the correction is tiny, so is its error).
-        for _ in range(2):
-            k = ws.k
-            rows = ws.rows
-            res = np.einsum("ij,ij->i", vals[rows], w[cols[rows]]) - b[rows]
-            w = w - ws.solve(res) @ ws.Yt[:k]
-        viol = G @ w - b
-        viol[inset] = -np.inf
-        if viol.max() <= FEAS_TOL:
-            break
-    else:
+        else:
+            return None
+    except np.linalg.LinAlgError:  # the working set lost its positive definiteness
         return None
     k = ws.k
     lam_rows = np.zeros(m)
