@@ -293,10 +293,15 @@ class _WorkingSet:
         return x
 
 
-def solve(qp: BandedQP, beta: float) -> ActiveSetResult | None:
-    """The optimum by the dual active-set method, or None where it does not apply (see the module)."""
-    if beta < BETA_MIN or qp.M < 4:
-        return None
+def applies(beta: float, M: int) -> bool:
+    """Whether the form is worth trying: β large enough for the banded factorisation, four QP periods at least."""
+    return beta >= BETA_MIN and M >= 4
+
+
+def solve(qp: BandedQP) -> ActiveSetResult | None:
+    """The optimum by the dual active-set method, or None where it does not apply (see the module).
+
+    The caller checks :func:`applies` first (before building ``qp``)."""
     c, info = lapack.dpbtrf(qp.band, lower=1)
     if info != 0:
         return None
@@ -337,7 +342,8 @@ def solve(qp: BandedQP, beta: float) -> ActiveSetResult | None:
             dirw = yp - rr @ ws.Yt[:k] if k else yp
             curv = row_dot(p, dirw)  # how fast row p's value falls per unit of its multiplier
             t1 = (row_dot(p, w) - b[p]) / curv if curv > 1e-12 * gy else np.inf
-            # The working set's multipliers move by −t·rr: the first inequality to reach 0 blocks.
+            # The working set's multipliers move by −t·rr: the first inequality to reach 0 blocks (an
+            # equality row p moves either way, t1 < 0 too, and never drops anything).
             t2, drop = np.inf, -1
             if k and not eq:
                 cand = ~ws.eq[:k] & (rr > 0)
@@ -348,11 +354,11 @@ def solve(qp: BandedQP, beta: float) -> ActiveSetResult | None:
                     t2 = float(ratios[drop])
             if not (np.isfinite(t1) or np.isfinite(t2)):
                 return False  # row p cannot hold together with the working set: infeasible
-            t = min(t1, t2) if not eq else t1
+            t = min(t1, t2)
             w = w - t * dirw
             ws.lam[:k] -= t * rr
             lam_p += t
-            if t2 < t1 and not eq:  # partial step: row `drop` leaves, then row p is tried again
+            if t2 < t1:  # partial step: row `drop` leaves, then row p is tried again
                 inset[ws.remove(drop)] = False
                 continue
             if not ws.append(p, yp, Ytg, gy, lam_p, eq):

@@ -857,10 +857,10 @@ def _banded_whole(walk: Walk) -> tuple[np.ndarray, SolveStats]:
     where that does not apply (small β, many binding rows, infeasible) piqp solves the walk."""
     alpha, beta = walk.criterion.weights
     res = None
-    if walk.criterion.constrained and walk.M >= 4 and beta >= banded.BETA_MIN:
+    if walk.criterion.constrained and banded.applies(beta, walk.M):
         qp = banded.banded_qp(walk.T, walk.r, walk.h, walk.M, alpha, beta, walk.x0, walk.node_ref(0, walk.M),
                               walk.polygons, walk.constrained(walk.M * walk.r))
-        res = banded.solve(qp, beta)
+        res = banded.solve(qp)
     if res is None:
         jerks, stats = _whole("piqp", _piqp)(walk)
         stats.extra["fallback"] = "piqp"
