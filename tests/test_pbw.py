@@ -219,19 +219,27 @@ def test_banded_form_is_the_jerk_model():
     T, r, h, M = 0.005, 2, 0.08, 40
     x0 = np.array([[0.01, -0.02], [0.1, 0.05], [0.3, -0.2]])  # position, velocity, acceleration of x and y
     box = make_polygon(np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]]), Phase("single", 1, "box"))
+    c, s_ = math.cos(0.3), math.sin(0.3)  # the same square turned by 0.3 rad: edges that couple x and y
+    turned = make_polygon(box.vertices @ np.array([[c, s_], [-s_, c]]), Phase("single", 2, "turned"))
     from hwpg_cli.com.pbw.constraints import SupportPolygons
 
-    polys = SupportPolygons((box,), np.zeros(M * r, dtype=np.int32), T)
+    polys = SupportPolygons((box, turned), (np.arange(M * r) // 7 % 2).astype(np.int32), T)
     qp = banded.banded_qp(T, r, h, M, 1.0, 1.0, x0, np.zeros((M, 2)), polys, np.ones(M * r, bool))
     w = rng.normal(scale=0.01, size=2 * M)
     states = integrate_jerk(T, r, x0, qp.jerks(w))  # (M·r, 3, 2)
     zmp = states[:, 0, :] - h * states[:, 2, :]
     # Each row reads n·p(k) ≤ 1 for the box's four sides (the known coefficients moved into the bound).
     value = np.einsum("ij,ij->i", qp.normal[qp.ne:], zmp[qp.sample[qp.ne:]])
-    np.testing.assert_allclose(qp.G[qp.ne:] @ w - qp.b[qp.ne:], value - 1.0, atol=1e-9)
-    assert qp.G.shape[0] - qp.ne == 4 * M * r
-    np.testing.assert_allclose(qp.G[:qp.ne] @ w, [states[-1, 1, 0], states[-1, 2, 0], states[-1, 1, 1],
-                                                   states[-1, 2, 1]], atol=1e-9)
+    rows = qp.values(w)
+    np.testing.assert_allclose(rows[qp.ne:], value - 1.0, atol=1e-9)
+    assert rows.size - qp.ne == 4 * M * r and 0 < qp.nbox < M * r
+    np.testing.assert_allclose(rows[:qp.ne], [states[-1, 1, 0], states[-1, 2, 0], states[-1, 1, 1],
+                                              states[-1, 2, 1]], atol=1e-9)
+    # One row at a time (what the active set adds) is the same row.
+    for i in (0, 3, qp.ne, qp.ne + 5, rows.size - 1):
+        idx, wz = qp.row(i)
+        ax_part = np.concatenate((qp.normal[i, 0] * wz, qp.normal[i, 1] * wz))
+        np.testing.assert_allclose(ax_part @ w[np.concatenate((idx, idx + M))] - qp.b[i], rows[i], atol=1e-12)
 
 
 def test_turned_feet_couple_x_and_y():

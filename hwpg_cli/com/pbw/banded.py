@@ -36,7 +36,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse as sp
 from scipy.linalg import lapack
 
 #: below this β (weight of the reference, relative to the jerk) the banded factorisation is not used
@@ -64,34 +63,89 @@ class BandedQP:
     r"""min ½ wᵀ P w + qᵀ w  s.t. rows 0 … ne−1: g_i·w = b_i, the others g_i·w ≤ b_i.
 
     Unknowns ``w``: the free B-spline coefficients of x (M of them, :math:`c_2 … c_{M+1}`), then of y;
-    P is block diagonal, the same band P_a for both axes. Row i is
-    ``n_x (w4 · w_x[c4]) + n_y (w4 · w_y[c4])``: one combination of four consecutive coefficients,
-    taken along the direction ``n`` (a polygon edge's normal, or an axis).
+    P is block diagonal, the same band P_a for both axes. Every row is a direction ``n`` times one
+    combination of four consecutive coefficients of each axis: a ZMP row reads ``n · p(k) ≤ b`` at
+    control sample k (n a polygon edge's normal, or an axis; p(k) the ZMP's part that depends on w,
+    the known coefficients' part is in b), a rest row ``ċ = 0`` or ``c̈ = 0`` of one axis at the end.
+    Rows are never stored as a matrix: :meth:`values` evaluates them all through the ZMP of every
+    sample, :meth:`row` gives one.
 
     Attributes:
-        M: QP periods; Tq: QP period [s].
+        M: QP periods; r: control samples per QP period; Tq: QP period [s].
         band: (4, M) P_a in LAPACK lower band storage.
         q: (2M,) linear term. cfix: (3, 2) the coefficients :math:`c_{-1}, c_0, c_1` of x and y.
-        normal: (m, 2); c4: (m, 4) coefficient indices; w4: (m, 4) weights; b: (m,) bounds.
-        ne: the equality rows come first. cols, vals: (m, 8) the same rows as column indices into w
-            and weights; G: (m, 2M) as a sparse matrix.
-        sample: (m,) control sample of each ZMP row (−1 for the equality rows).
+        W: (r, 4) the ZMP at the r control samples of a period from its four coefficients.
+        ne: rest rows (first, the equalities); rest_idx, rest_w: (ne, 4) their coefficients and weights.
+        nbox: samples whose polygon is a box: their rows come next, four per sample (+x, −x, +y, −y).
+        sample, normal, b: per row (rest rows first, sample −1): control sample k, direction (m, 2)
+            and bound (m,).
     """
 
     M: int
+    r: int
     Tq: float
     band: np.ndarray
     q: np.ndarray
     cfix: np.ndarray
-    normal: np.ndarray
-    c4: np.ndarray
-    w4: np.ndarray
-    b: np.ndarray
+    W: np.ndarray
     ne: int
-    cols: np.ndarray
-    vals: np.ndarray
-    G: sp.csr_matrix
+    rest_idx: np.ndarray
+    rest_w: np.ndarray
+    nbox: int
     sample: np.ndarray
+    normal: np.ndarray
+    b: np.ndarray
+
+    def __post_init__(self):
+        # contiguous copies for values(), which runs once per row the active set adds
+        g = self.ne + 4 * self.nbox
+        object.__setattr__(self, "_rows", (np.ascontiguousarray(self.sample[self.ne:g:4]),
+                                           np.ascontiguousarray(self.sample[g:]),
+                                           np.ascontiguousarray(self.normal[g:, 0]),
+                                           np.ascontiguousarray(self.normal[g:, 1])))
+
+    def zmp(self, w: np.ndarray) -> np.ndarray:
+        """(2, M·r): the part of the ZMP of x and y at every control sample that depends on w [m]."""
+        M, r = self.M, self.r
+        out = np.empty((2, M, r))
+        pad = np.zeros(M + 3)
+        for ax in range(2):
+            pad[3:] = w[ax * M:(ax + 1) * M]
+            for s in range(r):
+                out[ax, :, s] = np.convolve(pad, self.W[s, ::-1], "valid")
+        return out.reshape(2, M * r)
+
+    def values(self, w: np.ndarray) -> np.ndarray:
+        """g_i·w − b_i for every row (≤ 0: satisfied)."""
+        out = np.empty(self.b.size)
+        ne = self.ne
+        for i in range(ne):
+            ax = int(self.normal[i, 1])  # a rest row's direction is an axis
+            out[i] = self.rest_w[i] @ w[ax * self.M + self.rest_idx[i]]
+        zx, zy = self.zmp(w)
+        kb, ks, nx, ny = self._rows
+        g = ne + 4 * self.nbox
+        box = out[ne:g].reshape(self.nbox, 4)
+        box[:, 0] = zx[kb]
+        np.negative(box[:, 0], out=box[:, 1])
+        box[:, 2] = zy[kb]
+        np.negative(box[:, 2], out=box[:, 3])
+        v = out[g:]
+        np.multiply(nx, zx[ks], out=v)
+        v += ny * zy[ks]
+        out -= self.b
+        return out
+
+    def row(self, i: int) -> tuple[np.ndarray, np.ndarray]:
+        """Row i as (4,) coefficient indices of one axis and their (4,) weights: the row is the direction
+        ``normal[i]`` times that combination. Known coefficients have index 0 and weight 0, and come first."""
+        if i < self.ne:
+            return self.rest_idx[i], self.rest_w[i]
+        k = int(self.sample[i])
+        j = k // self.r
+        idx = np.arange(j - 3, j + 1)  # the period's coefficients c_{j-1} … c_{j+2}, as free indices
+        wz = np.where(idx >= 0, self.W[k % self.r], 0.0)
+        return np.maximum(idx, 0), wz
 
     def jerks(self, w: np.ndarray) -> np.ndarray:
         """(M, 2) jerk of each QP period [m/s³] from the unknowns."""
@@ -158,55 +212,48 @@ def banded_qp(T: float, r: int, h: float, M: int, alpha: float, beta: float, x0:
             lin[p:p + M] -= beta * zw1[p] * zref[:, ax]
         lin[3:6] += coupling @ cfix[:, ax]
         q[ax * M:(ax + 1) * M] = lin[3:]
-    # ZMP rows: p(k) = W_s · c[j … j+3] at control sample k (period j, σ = (s+1)/r), one row per
-    # edge of the sample's polygon, sample after sample.
-    K = M * r
+    # ZMP rows: one per edge of the polygon of each constrained control sample; the samples whose
+    # polygon is a box first (four rows each, +x −x +y −y: values() evaluates them as a block).
     W = np.empty((r, 4))
     for s in range(r):
         bs, _, as_ = _basis((s + 1) / r, Tq)
         W[s] = bs - h * as_
     en, eo, efirst, ecount = _edge_table(polygons)
+    K = M * r
     ks = np.nonzero(constrained[:K])[0]
     pk = polygons.extended(K)[ks]
+    isbox = np.array([poly.is_box for poly in polygons.polygons])[pk]
+    ks = np.concatenate((ks[isbox], ks[~isbox]))
+    pk = np.concatenate((pk[isbox], pk[~isbox]))
+    nbox = int(isbox.sum())
     per = ecount[pk]
     smp = np.repeat(ks, per)
-    start = np.cumsum(per) - per
-    edge = np.arange(smp.size) - np.repeat(start, per) + np.repeat(efirst[pk], per)
-    full_i = (smp // r)[:, None] + np.arange(4)
-    wz = W[smp % r]
-    fixed = full_i < 3  # c_{-1}, c_0, c_1 are known: their part goes into the bound
-    ci = np.minimum(full_i, 2)
-    known = np.where(fixed, wz, 0.0)
-    nz = en[edge]
-    bz = eo[edge] - nz[:, 0] * np.einsum("ij,ij->i", known, cfix[ci, 0]) \
-        - nz[:, 1] * np.einsum("ij,ij->i", known, cfix[ci, 1])
+    edge = np.arange(smp.size) - np.repeat(np.cumsum(per) - per, per) + np.repeat(efirst[pk], per)
     ne = 4 if rest else 0
     m = ne + smp.size
-    normal = np.empty((m, 2))
-    c4 = np.empty((m, 4), dtype=np.int64)
-    w4 = np.empty((m, 4))
-    b = np.empty(m)
-    sample = np.empty(m, dtype=np.int64)
-    if rest:  # ċ = c̈ = 0 at σ = 1 of period M−1 (free coefficients M−4 … M−1), x then y
-        normal[:ne] = [[1.0, 0.0], [1.0, 0.0], [0.0, 1.0], [0.0, 1.0]]
-        c4[:ne] = np.arange(M - 4, M)
-        w4[:ne] = [v1, a1, v1, a1]
-        b[:ne] = 0.0
-        sample[:ne] = -1
-    normal[ne:] = nz
-    c4[ne:] = np.where(fixed, 0, full_i - 3)
-    w4[ne:] = np.where(fixed, 0.0, wz)
-    b[ne:] = bz
+    sample = np.full(m, -1, dtype=np.int64)
     sample[ne:] = smp
-    cols = np.empty((m, 8), dtype=np.int64)
-    cols[:, :4], cols[:, 4:] = c4, c4 + M
-    vals = np.empty((m, 8))
-    vals[:, :4], vals[:, 4:] = normal[:, :1] * w4, normal[:, 1:] * w4
-    # Duplicate entries (the zero weights of fixed coefficients all point at column 0) are summed by
-    # the product; the arrays are not modified, so scipy may keep them.
-    G = sp.csr_matrix((vals.reshape(-1), cols.reshape(-1), np.arange(0, 8 * m + 1, 8)), shape=(m, 2 * M))
-    return BandedQP(M, Tq, np.ascontiguousarray(full[:, 3:]), q, cfix, normal, c4, w4, b, ne, cols, vals, G,
-                    sample)
+    normal = np.zeros((m, 2))
+    normal[:ne] = [[1.0, 0.0], [1.0, 0.0], [0.0, 1.0], [0.0, 1.0]][:ne]
+    normal[ne:] = en[edge]
+    b = np.zeros(m)
+    b[ne:] = eo[edge]
+    # The first three periods involve the known coefficients c_{-1}, c_0, c_1: their part of the ZMP
+    # goes into the bound.
+    early = np.nonzero((smp // r) < 3)[0] + ne
+    if early.size:
+        known = np.zeros((3 * r, 2))
+        pad = np.zeros(6)
+        for ax in range(2):
+            pad[:3] = cfix[:, ax]
+            known[:, ax] = (np.lib.stride_tricks.sliding_window_view(pad, 4) @ W.T).ravel()
+        kk = sample[early]
+        b[early] -= normal[early, 0] * known[kk, 0] + normal[early, 1] * known[kk, 1]
+    # Rest rows: ċ = c̈ = 0 at σ = 1 of period M−1 (free coefficients M−4 … M−1), x then y.
+    rest_idx = np.tile(np.arange(M - 4, M), (ne, 1))
+    rest_w = np.array([v1, a1, v1, a1][:ne]).reshape(ne, 4)
+    return BandedQP(M, r, Tq, np.ascontiguousarray(full[:, 3:]), q, cfix, W, ne, rest_idx, rest_w, nbox, sample,
+                    normal, b)
 
 
 @dataclass
@@ -306,19 +353,14 @@ def solve(qp: BandedQP) -> ActiveSetResult | None:
     if info != 0:
         return None
     M, n, m = qp.M, 2 * qp.M, qp.b.size
-    normal, c4, w4, b, G = qp.normal, qp.c4, qp.w4, qp.b, qp.G
+    b = qp.b
 
-    def inv_row(p: int) -> np.ndarray:
-        """P⁻¹ g_p: one banded solve (both halves of g_p are the same vector, scaled by n)."""
+    def inv_row(p: int, idx: np.ndarray, wz: np.ndarray) -> np.ndarray:
+        """P⁻¹ g_p: one banded solve (both halves of g_p are the same vector, scaled by the direction)."""
         e = np.zeros(M)
-        e[c4[p]] = w4[p]  # the zero weights of fixed coefficients come first: the last write is the real one
+        e[idx] = wz  # known coefficients come first (index 0, weight 0): the last write is the real one
         u, _ = lapack.dpbtrs(c, e, lower=1)
-        return np.concatenate((normal[p, 0] * u, normal[p, 1] * u))
-
-    cols, vals = qp.cols, qp.vals
-
-    def row_dot(p: int, v: np.ndarray) -> float:
-        return float(vals[p] @ v[cols[p]])
+        return np.concatenate((qp.normal[p, 0] * u, qp.normal[p, 1] * u))
 
     X, _ = lapack.dpbtrs(c, -qp.q.reshape(2, M).T, lower=1)
     w = X.T.ravel()
@@ -329,19 +371,22 @@ def solve(qp: BandedQP) -> ActiveSetResult | None:
     def add(p: int, eq: bool) -> bool:
         """Bring row p into the working set, dropping rows on the way; False: infeasible or too many."""
         nonlocal w, iterations
-        yp = inv_row(p)
-        gy = row_dot(p, yp)
+        idx, wz = qp.row(p)
+        yp = inv_row(p, idx, wz)
+        gc = np.concatenate((idx, idx + M))
+        g = np.concatenate((qp.normal[p, 0] * wz, qp.normal[p, 1] * wz))
+        gy = float(g @ yp[gc])
         lam_p = 0.0
         while True:
             iterations += 1
             if iterations > MAX_ITERATIONS:
                 return False  # cycling on a degenerate working set: let piqp have it
             k = ws.k
-            Ytg = ws.Yt[:k, cols[p]] @ vals[p] if k else np.zeros(0)
+            Ytg = ws.Yt[:k, gc] @ g if k else np.zeros(0)
             rr = ws.solve(Ytg)
             dirw = yp - rr @ ws.Yt[:k] if k else yp
-            curv = row_dot(p, dirw)  # how fast row p's value falls per unit of its multiplier
-            t1 = (row_dot(p, w) - b[p]) / curv if curv > 1e-12 * gy else np.inf
+            curv = float(g @ dirw[gc])  # how fast row p's value falls per unit of its multiplier
+            t1 = (float(g @ w[gc]) - b[p]) / curv if curv > 1e-12 * gy else np.inf
             # The working set's multipliers move by −t·rr: the first inequality to reach 0 blocks (an
             # equality row p moves either way, t1 < 0 too, and never drops anything).
             t2, drop = np.inf, -1
@@ -372,7 +417,7 @@ def solve(qp: BandedQP) -> ActiveSetResult | None:
                 return None
         for _ in range(3):  # GI's loop, then a projection that makes the working set exact, then again
             while True:
-                viol = G @ w - b
+                viol = qp.values(w)
                 viol[inset] = -np.inf
                 p = int(np.argmax(viol))
                 if viol[p] <= FEAS_TOL:
@@ -382,11 +427,9 @@ def solve(qp: BandedQP) -> ActiveSetResult | None:
             # The rounding of the updates (P's curvatures span 1e10 and more) leaves the working set's
             # rows satisfied to ~1e-8 only: project w back onto them (the correction is tiny, so is its error).
             for _ in range(2):
-                k = ws.k
-                rows = ws.rows
-                res = np.einsum("ij,ij->i", vals[rows], w[cols[rows]]) - b[rows]
-                w = w - ws.solve(res) @ ws.Yt[:k]
-            viol = G @ w - b
+                res = qp.values(w)[ws.rows]
+                w = w - ws.solve(res) @ ws.Yt[:ws.k]
+            viol = qp.values(w)
             viol[inset] = -np.inf
             if viol.max() <= FEAS_TOL:
                 break
@@ -397,7 +440,7 @@ def solve(qp: BandedQP) -> ActiveSetResult | None:
     k = ws.k
     lam_rows = np.zeros(m)
     lam_rows[ws.rows] = ws.lam[:k]
-    res = G @ w - b
+    res = qp.values(w)
     if (res[qp.ne:].max() > CHECK_TOL or (qp.ne and np.abs(res[:qp.ne]).max() > CHECK_TOL)
             or (lam_rows[qp.ne:] < 0).any()):
         return None

@@ -214,21 +214,25 @@ def convex_hull(points: np.ndarray) -> np.ndarray:
 
 
 def make_polygon(vertices: np.ndarray, phase: Phase) -> Polygon:
-    v = np.asarray(vertices, dtype=float)
-    e = np.roll(v, -1, axis=0) - v
-    length = np.hypot(e[:, 0], e[:, 1])
-    normals = np.column_stack((e[:, 1], -e[:, 0])) / length[:, None]
-    # Snap normals within 1e-13 of an axis to the exact axis (rounding noise of a zero yaw).
-    near_axis = (np.abs(normals) < 1e-13).any(axis=1)
-    normals[near_axis] = np.round(normals[near_axis])
-    offsets = np.einsum("ij,ij->i", normals, v)
-    box = (float(v[:, 0].min()), float(v[:, 0].max()), float(v[:, 1].min()), float(v[:, 1].max()))
-    is_box = bool(np.all((normals == 0.0).any(axis=1)))
+    # A handful of vertices: plain floats are several times faster than numpy here.
+    v = [(float(x), float(y)) for x, y in np.asarray(vertices, dtype=float)]
+    normals, offsets = [], []
+    for (x0, y0), (x1, y1) in zip(v, v[1:] + v[:1]):
+        ex, ey = x1 - x0, y1 - y0
+        length = math.hypot(ex, ey)
+        nx, ny = ey / length, -ex / length
+        # Snap normals within 1e-13 of an axis to the exact axis (rounding noise of a zero yaw).
+        if abs(nx) < 1e-13 or abs(ny) < 1e-13:
+            nx, ny = float(round(nx)), float(round(ny))
+        normals.append((nx, ny))
+        offsets.append(nx * x0 + ny * y0)
+    xs, ys = [p[0] for p in v], [p[1] for p in v]
+    box = (min(xs), max(xs), min(ys), max(ys))
+    is_box = all(nx == 0.0 or ny == 0.0 for nx, ny in normals)
     if is_box:  # offsets exactly the box (no rounding between the two descriptions)
-        for i, n in enumerate(normals):
-            offsets[i] = {(1.0, 0.0): box[1], (-1.0, 0.0): -box[0], (0.0, 1.0): box[3],
-                          (0.0, -1.0): -box[2]}[(float(n[0]), float(n[1]))]
-    return Polygon(v, normals, offsets, box, is_box, phase)
+        side = {(1.0, 0.0): box[1], (-1.0, 0.0): -box[0], (0.0, 1.0): box[3], (0.0, -1.0): -box[2]}
+        offsets = [side[n] for n in normals]
+    return Polygon(np.array(v), np.array(normals), np.array(offsets), box, is_box, phase)
 
 
 def support_polygons(plan: StepPlan, timeline: Timeline, sole: SoleSpec, margins: tuple[float, float]
