@@ -160,6 +160,7 @@ class BandedQP:
 def _edge_table(polygons) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Every polygon's edges as rows ``n·p ≤ o`` (a box: its four sides): normals, offsets, first edge, count."""
     normals, offsets, first, count = [], [], [], []
+    total = 0
     for poly in polygons.polygons:
         if poly.is_box:
             x0, x1, y0, y1 = poly.box
@@ -167,15 +168,16 @@ def _edge_table(polygons) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarra
             o = np.array([x1, -x0, y1, -y0])
         else:
             n, o = poly.normals, poly.offsets
-        first.append(sum(len(x) for x in offsets))
+        first.append(total)
         count.append(len(o))
+        total += len(o)
         normals.append(n)
         offsets.append(o)
     return np.vstack(normals), np.concatenate(offsets), np.array(first), np.array(count)
 
 
 def banded_qp(T: float, r: int, h: float, M: int, alpha: float, beta: float, x0: np.ndarray,
-              zref: np.ndarray, polygons, constrained: np.ndarray, rest: bool = True) -> BandedQP:
+              zref: np.ndarray, polygons, constrained: np.ndarray) -> BandedQP:
     """The whole-walk QP of eq. 19/20 in B-spline coefficients.
 
     Args:
@@ -183,7 +185,8 @@ def banded_qp(T: float, r: int, h: float, M: int, alpha: float, beta: float, x0:
         x0: (3, 2) initial state; zref: (M, 2) heuristic ZMP at the QP samples [m].
         polygons: :class:`~hwpg_cli.com.pbw.constraints.SupportPolygons` (sample 0 at T).
         constrained: (M·r,) whether the ZMP is constrained at each control sample.
-        rest: the walk ends at rest (ċ = c̈ = 0 at the last QP sample).
+
+    The walk ends at rest (ċ = c̈ = 0 at the last QP sample), as eqs. 19 and 20 do in hwpg.
     """
     Tq = T * r
     nf = M + 3  # coefficients per axis, c_{-1} … c_{M+1} at index 0 … M+2
@@ -229,12 +232,12 @@ def banded_qp(T: float, r: int, h: float, M: int, alpha: float, beta: float, x0:
     per = ecount[pk]
     smp = np.repeat(ks, per)
     edge = np.arange(smp.size) - np.repeat(np.cumsum(per) - per, per) + np.repeat(efirst[pk], per)
-    ne = 4 if rest else 0
+    ne = 4  # the rest rows
     m = ne + smp.size
     sample = np.full(m, -1, dtype=np.int64)
     sample[ne:] = smp
     normal = np.zeros((m, 2))
-    normal[:ne] = [[1.0, 0.0], [1.0, 0.0], [0.0, 1.0], [0.0, 1.0]][:ne]
+    normal[:ne] = [[1.0, 0.0], [1.0, 0.0], [0.0, 1.0], [0.0, 1.0]]
     normal[ne:] = en[edge]
     b = np.zeros(m)
     b[ne:] = eo[edge]
@@ -251,7 +254,7 @@ def banded_qp(T: float, r: int, h: float, M: int, alpha: float, beta: float, x0:
         b[early] -= normal[early, 0] * known[kk, 0] + normal[early, 1] * known[kk, 1]
     # Rest rows: ċ = c̈ = 0 at σ = 1 of period M−1 (free coefficients M−4 … M−1), x then y.
     rest_idx = np.tile(np.arange(M - 4, M), (ne, 1))
-    rest_w = np.array([v1, a1, v1, a1][:ne]).reshape(ne, 4)
+    rest_w = np.array([v1, a1, v1, a1])
     return BandedQP(M, r, Tq, np.ascontiguousarray(full[:, 3:]), q, cfix, W, ne, rest_idx, rest_w, nbox, sample,
                     normal, b)
 
