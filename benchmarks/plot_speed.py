@@ -29,9 +29,10 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args()
 
+    from simulate_speed import walk_file
+
     from hwpg_cli.plot.data import load_plot_data
     from hwpg_cli.plot.figures import FIGURES, render
-    from simulate_speed import walk_file
 
     with tempfile.TemporaryDirectory() as tmp:
         path = args.trajectory

@@ -74,7 +74,8 @@ def _algorithm_names() -> list[str]:
 parameter("samplingperiod", Arg("T", float, "s", positive=True, maximum=1.0), default=(0.005,), handler=NAME,
           help="control period of the generated trajectories")
 parameter("SetAlgoForZmpTrajectory", Arg("algorithm", str, choices=_algorithm_names), default=("Kajita",),
-          handler=NAME, help=lambda: "ZMP/CoM generation: " + "; ".join(f"{n}: {ALGORITHMS[n].help}" for n in _algorithm_names()))
+          handler=NAME,
+          help=lambda: "ZMP/CoM generation: " + "; ".join(f"{n}: {ALGORITHMS[n].help}" for n in _algorithm_names()))
 parameter("SetZMPFrame", Arg("frame", str, choices=("world", "waist")), default=("world",), handler=NAME,
           help="frame of the ZMP target a real-time client asks for; hwpg stores both (/zmp/reference, "
                "/zmp/target_waist)")

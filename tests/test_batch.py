@@ -8,7 +8,6 @@ import json
 import h5py
 import numpy as np
 import pytest
-
 from conftest import run_hwpg
 
 GOOD = ":stepseq 0.0 -0.085 0.0 0.2 0.17 0.0 0.0 -0.17 0.0\n"

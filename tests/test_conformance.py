@@ -14,7 +14,6 @@ import gzip
 import h5py
 import numpy as np
 import pytest
-
 from conftest import DATA
 
 from hwpg_cli.com.preview import CartTable, preview_gains

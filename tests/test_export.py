@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import csv
 import re
+from pathlib import Path
 
 import h5py
 import numpy as np
@@ -80,7 +81,7 @@ def test_hrpsys_files_and_printed_paths(hrpsys):
 def test_pos_reads_back_with_time_first_and_joint_order(hrpsys, walk):
     prefix, _ = hrpsys
     pos = np.loadtxt(f"{prefix}.pos")
-    names = open(f"{prefix}.joints").read().split()
+    names = Path(f"{prefix}.joints").read_text().split()
     assert names == walk["names"][1:] and len(names) == walk["q"].shape[1] - 7
     assert pos.shape == (walk["time"].shape[0], 1 + len(names))
     assert np.all(np.diff(pos[:, 0]) > 0)

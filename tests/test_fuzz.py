@@ -13,10 +13,9 @@ import io
 import re
 
 import pytest
+from conftest import ROOT, run_hwpg
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-
-from conftest import ROOT, run_hwpg
 
 from hwpg_cli.cli.main import main
 

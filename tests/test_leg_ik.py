@@ -114,7 +114,7 @@ def test_half_sitting_recovered(talos):
     data = model.createData()
     pin.framesForwardKinematics(model, data, q_ref)
     base = pin.XYZQUATToSE3(q_ref[:7])
-    for side, geom in geometries(model).items():
+    for geom in geometries(model).values():
         sole = data.oMf[model.getFrameId(geom.sole_frame)]
         res = solve_leg_ik(geom, base.translation, base.rotation, sole.translation, sole.rotation)
         np.testing.assert_allclose(res.q[0], q_ref[list(geom.q_indices)], atol=1e-9)

@@ -13,11 +13,10 @@ import re
 import h5py
 import numpy as np
 import pytest
-
 from conftest import ROOT, run_hwpg
 
 from hwpg_cli.com.base import COM_GENERATORS, ComProblem
-from hwpg_cli.com.pbw.constraints import make_polygon, shrunk_sole, sole_corners, support_polygons, convex_hull, Phase
+from hwpg_cli.com.pbw.constraints import Phase, convex_hull, make_polygon, shrunk_sole, sole_corners, support_polygons
 from hwpg_cli.com.pbw.formulation import cart_table, prediction, z_form
 from hwpg_cli.com.pbw.solvers import BACKENDS
 from hwpg_cli.com.pbw.strategy import integrate_jerk, read_settings
@@ -367,10 +366,12 @@ def test_prediction_and_exact_integration():
 
 
 def test_plan_imports_only_its_solver(tmp_path):
+    argv = ['plan', str(LISTING3['hrp2-lipm']), '--robot', 'hrp2-lipm', '-o', str(tmp_path / 'w.h5'), '-q']
     code = ("import sys\nfrom hwpg_cli.cli.main import main\n"
-            f"try:\n    main(['plan', '{LISTING3['hrp2-lipm']}', '--robot', 'hrp2-lipm', '-o', r'{tmp_path / 'w.h5'}', '-q'])\n"
+            f"try:\n    main({argv!r})\n"
             "except SystemExit as e:\n    assert e.code == 0, e.code\n"
-            "print(sorted(m for m in ('piqp', 'osqp', 'clarabel', 'proxsuite', 'quadprog', 'casadi') if m in sys.modules))\n")
+            "mods = ('piqp', 'osqp', 'clarabel', 'proxsuite', 'quadprog', 'casadi')\n"
+            "print(sorted(m for m in mods if m in sys.modules))\n")
     import subprocess
     import sys
 

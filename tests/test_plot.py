@@ -9,7 +9,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 import trajectory_builder as tb
 
 REPO = Path(__file__).resolve().parent.parent

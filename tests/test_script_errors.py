@@ -465,5 +465,5 @@ def test_valid_script_plans(ran: dict[str, Ran], c: CliCase) -> None:
     else:
         # the summary line, then the validation's verdict (every check passes on this walk)
         lines = r.run.out.splitlines()
-        assert lines[0].startswith(f"{out / 'walk.h5'}: ") and lines[1:] == ["validation: PASS: 8 of 8 checks passed"], \
-            r.run.shown()
+        verdict = ["validation: PASS: 8 of 8 checks passed"]
+        assert lines[0].startswith(f"{out / 'walk.h5'}: ") and lines[1:] == verdict, r.run.shown()

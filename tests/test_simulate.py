@@ -13,7 +13,6 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
-
 import trajectory_builder as tb
 
 REPO = Path(__file__).resolve().parent.parent

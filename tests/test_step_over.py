@@ -13,7 +13,6 @@ import math
 import h5py
 import numpy as np
 import pytest
-
 from conftest import ROOT, run_hwpg
 
 LISTING2 = "commands/talos-listing2.txt"
@@ -126,7 +125,7 @@ def test_swings_over_the_obstacle_are_splines_that_land_softly(stepped):
         feet = {s: (f[f"feet/{s}/position"][()], f[f"feet/{s}/pitch"][()], f[f"feet/{s}/contact"][()])
                 for s in ("left", "right")}
     crossing = []
-    for s, (pos, pitch, c) in feet.items():
+    for s, (pos, _pitch, c) in feet.items():
         for a, b in swings(c):
             if pos[a - 1, 0] < x and pos[b, 0] > x + d:
                 crossing.append((a, b, s))

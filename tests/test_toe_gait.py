@@ -13,7 +13,6 @@ import math
 import h5py
 import numpy as np
 import pytest
-
 from conftest import ROOT, run_hwpg
 
 from hwpg_cli.feet.toe import ToeParameters, along, toe_angle, toe_parameters, toe_phases

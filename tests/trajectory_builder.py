@@ -83,7 +83,7 @@ def _root_attrs(robot: str, robot_file: str, model: str, multibody: bool, T: flo
         "zmp_algorithm": algorithm,
         "stages": stages,
         "zmp_frame": "world",
-        "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "created": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
     }
 
 
@@ -545,10 +545,8 @@ def build_point_mass(path: str | Path, steps: int = 4, step_length: float = 0.2,
         t += tds
         start = feet[swing].copy()
         other = "left" if swing == "right" else "right"
-        if i < steps - 1:
-            end = start + np.array([step_length, 0.0, 0.0])
-        else:  # the last step brings the feet side by side
-            end = np.array([feet[other][0], start[1], 0.0])
+        # the last step brings the feet side by side
+        end = start + np.array([step_length, 0.0, 0.0]) if i < steps - 1 else np.array([feet[other][0], start[1], 0.0])
         phases.append((t, t + tss, swing, start, end))
         fs_lift[current[swing]] = t
         current[swing] = len(fs_pos)

@@ -61,7 +61,8 @@ def swing_profile(tss: float, n: int, period: float, height: float, omega_deg: f
         pitch = np.zeros(n)
     else:
         pitch = np.where(t < E, w * cubic_blend(t / E),
-                         np.where(t < E + M, w - 2 * w * cubic_blend((t - E) / M), w * cubic_blend((t - E - M) / E) - w))
+                         np.where(t < E + M, w - 2 * w * cubic_blend((t - E) / M),
+                                  w * cubic_blend((t - E - M) / E) - w))
     return bxy, byaw, z, pitch
 
 

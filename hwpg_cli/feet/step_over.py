@@ -216,7 +216,7 @@ def swing_over(obstacle: Obstacle, start: tuple[float, float], target: tuple[flo
 def _deficit(obstacle: Obstacle, u, z, pitch, profile: FootProfile, margin: float) -> float:
     """How far [m] hull vertices dip into the obstacle grown by ``margin`` (≤ 0: none does)."""
     U, Z = profile.world(u, z, pitch)
-    inside = (U > -margin) & (U < obstacle.d + margin)
+    inside = (-margin < U) & (obstacle.d + margin > U)
     if not inside.any():
         return 0.0
     return float(np.max(np.where(inside, obstacle.top + margin - Z, -np.inf)))

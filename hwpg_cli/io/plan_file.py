@@ -127,7 +127,7 @@ def plan_contents(result: PlanResult, script_text: str, script_name: str):
         "zmp_algorithm": result.algorithm.name,
         "stages": result.stages,
         "zmp_frame": result.params.zmp_frame,
-        "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "created": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
     }
     sole = spec.sole
     groups = {"footsteps": {"sole_xmin": sole.xmin, "sole_xmax": sole.xmax, "sole_ymin": sole.ymin,

@@ -207,7 +207,8 @@ class CommandRegistry:
         for s in self.specs():
             args = " ".join(f"`{a.describe()}`" for a in s.args) + (" …" if s.repeat else "")
             names = f"`:{s.name}`" + "".join(f" (`:{a}`)" for a in s.aliases)
-            lines.append(f"| {names} | {args or '—'} | {s.default_text()} | {', '.join(s.handlers)} | {s.help_text()} |")
+            handlers = ", ".join(s.handlers)
+            lines.append(f"| {names} | {args or '—'} | {s.default_text()} | {handlers} | {s.help_text()} |")
         return "\n".join(lines) + "\n"
 
 

@@ -54,7 +54,8 @@ import numpy as np
 
 from hwpg_cli.errors import BadInput, PlanRejected
 from hwpg_cli.feet.base import FeetTrajectories, FootTrajectory
-from hwpg_cli.feet.step_over import MARGIN_DEFAULT, NAME as FEET_NAME, FootProfile, default_trailing_pitch
+from hwpg_cli.feet.step_over import MARGIN_DEFAULT, FootProfile, default_trailing_pitch
+from hwpg_cli.feet.step_over import NAME as FEET_NAME
 from hwpg_cli.language.registry import REGISTRY, Arg, parameter
 from hwpg_cli.planners.obstacle import HANDLER, obstacle_datasets, obstacle_from_state
 from hwpg_cli.posture.step_over import NAME as POSTURE_NAME

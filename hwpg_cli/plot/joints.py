@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from hwpg_cli.plot.style import COLORS, legend, shade_support, suptitle, support_phases
+from hwpg_cli.plot.style import COLORS, legend, shade_support, support_phases, suptitle
 
 
 def _short(name: str, side: str) -> str:

@@ -10,8 +10,8 @@ mount and any constant ankle→sole placement are allowed: they are folded into 
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
 import pinocchio as pin

@@ -44,16 +44,17 @@ def _quat_vectorised(R: np.ndarray) -> np.ndarray:
         r = R[m]
         if case == 0:
             s = 2.0 * np.sqrt(1.0 + tr[m])
-            q[m] = np.column_stack((r[:, 2, 1] - r[:, 1, 2], r[:, 0, 2] - r[:, 2, 0], r[:, 1, 0] - r[:, 0, 1], s * s / 4)) / s[:, None]
+            q[m] = np.column_stack((r[:, 2, 1] - r[:, 1, 2], r[:, 0, 2] - r[:, 2, 0], r[:, 1, 0] - r[:, 0, 1],
+                                    s * s / 4)) / s[:, None]
         else:
             i = case - 1
-            j, l = (i + 1) % 3, (i + 2) % 3
-            s = 2.0 * np.sqrt(1.0 + r[:, i, i] - r[:, j, j] - r[:, l, l])
+            j, k = (i + 1) % 3, (i + 2) % 3
+            s = 2.0 * np.sqrt(1.0 + r[:, i, i] - r[:, j, j] - r[:, k, k])
             v = np.empty((r.shape[0], 4))
             v[:, i] = s * s / 4
             v[:, j] = r[:, j, i] + r[:, i, j]
-            v[:, l] = r[:, l, i] + r[:, i, l]
-            v[:, 3] = r[:, l, j] - r[:, j, l]
+            v[:, k] = r[:, k, i] + r[:, i, k]
+            v[:, 3] = r[:, k, j] - r[:, j, k]
             q[m] = v / s[:, None]
     q *= np.where(q[:, 3:4] < 0, -1.0, 1.0)
     return q

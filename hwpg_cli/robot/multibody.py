@@ -121,7 +121,8 @@ class MultibodyRobot:
             return None
         q = np.array(self.model.referenceConfigurations[self.spec.reference_pose])
         q_idx, dx = {}, {}
-        for side, joint, hand in (("left", a.left_joint, a.left_hand_frame), ("right", a.right_joint, a.right_hand_frame)):
+        arms = (("left", a.left_joint, a.left_hand_frame), ("right", a.right_joint, a.right_hand_frame))
+        for side, joint, hand in arms:
             jid = self._joint_id(joint, f"arm_swing.{side}_joint")
             fid = self._frame_id(hand, f"arm_swing.{side}_hand_frame")
             iq = self.model.joints[jid].idx_q

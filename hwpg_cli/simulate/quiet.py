@@ -27,7 +27,7 @@ def native_output_silenced() -> Iterator[None]:
             stream.flush()
     saved = []
     try:
-        sink = tempfile.TemporaryFile()
+        sink = tempfile.TemporaryFile()  # noqa: SIM115 - lives until the caller's block ends (closed below)
         for fd in (1, 2):
             try:
                 saved.append((fd, os.dup(fd)))

@@ -59,7 +59,7 @@ def simulation_attrs(plan, rec, verdict, options) -> dict[str, object]:
     attrs.update({
         "pybullet_version": pybullet_version(),
         "hwpg_version": __version__,
-        "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "created": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
         "time_step": options.dt,
         "controller": "position",
         "position_gain": options.kp,

@@ -7,6 +7,7 @@ base's local inertial pose (``getDynamicsInfo(body, -1)[3:5]``).
 
 from __future__ import annotations
 
+import contextlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -285,7 +286,5 @@ class World:
                       sole_yaw, qj)
 
     def close(self) -> None:
-        try:
+        with contextlib.suppress(Exception):  # already disconnected
             self.p.disconnect(physicsClientId=self.client)
-        except Exception:  # noqa: BLE001 - already disconnected
-            pass

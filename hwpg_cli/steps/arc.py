@@ -31,7 +31,7 @@ def arc_steps(x: float, y: float, alpha: float, foot: int, *, previous: list[Rel
         half_spacing: half the distance between the feet [m].
     """
     R = math.hypot(x, y)
-    if R <= half_spacing:
+    if half_spacing >= R:
         raise loc.error(f":arc radius {R:g} m is not larger than half the feet spacing {half_spacing:g} m "
                         "(expected a centre farther away)")
     if alpha <= 0:

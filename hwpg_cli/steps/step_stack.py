@@ -149,8 +149,11 @@ def _no_walk(state: ScriptState):
                        file=state.file, line=1, col=1)
 
 
+_ORIGIN = Pose2D(0.0, 0.0, 0.0)
+
+
 def build_step_plan(rel: list[RelativeStep], left0: Pose2D, right0: Pose2D, tss: float, tds: float,
-                    zmp_origin: Pose2D = Pose2D(0.0, 0.0, 0.0)) -> StepPlan:
+                    zmp_origin: Pose2D = _ORIGIN) -> StepPlan:
     """Chain relative steps into absolute footsteps (see the module docstring).
 
     Args:

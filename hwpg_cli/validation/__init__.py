@@ -16,8 +16,14 @@ and ``docs/hdf5.md``.
 """
 
 from hwpg_cli.validation.base import CHECKS, Check, check_names, register_check
-from hwpg_cli.validation.context import (CheckContext, ModelUnavailable, Thresholds, flatten_attrs,
-                                         inputs_from_datasets, inputs_from_file)
+from hwpg_cli.validation.context import (
+    CheckContext,
+    ModelUnavailable,
+    Thresholds,
+    flatten_attrs,
+    inputs_from_datasets,
+    inputs_from_file,
+)
 from hwpg_cli.validation.report import CheckResult, ValidationReport
 from hwpg_cli.validation.runner import ORDER, run_checks
 from hwpg_cli.validation.storage import store_report, validate_file, write_validation

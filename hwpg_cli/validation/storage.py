@@ -27,7 +27,7 @@ def write_validation(f, report: ValidationReport) -> None:
 
     g = f.require_group(GROUP)
     _set_attrs(g, report.group_attrs()[GROUP])
-    time = f["time"] if "time" in f else None
+    time = f.get("time")
     n = time.shape[0] if time is not None else -1
     new = report.datasets()
     for name in list(g.keys()):

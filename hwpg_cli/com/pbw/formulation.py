@@ -45,7 +45,6 @@ import scipy.linalg
 import scipy.sparse as sp
 
 
-
 def cart_table(dt: float, h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """A, B, C of the cart-table model over a step dt with jerk held constant (h = z_c / g)."""
     A = np.array([[1.0, dt, dt * dt / 2], [0.0, 1.0, dt], [0.0, 0.0, 1.0]])
@@ -267,7 +266,7 @@ def whole_walk_qp(pred1: Prediction, criterion: Criterion, x0: np.ndarray, zref:
         constrained_samples: per control sample of the walk (M·r), whether the ZMP is
             constrained there (default: every sample).
     """
-    r, h = pred1.r, pred1.h
+    h = pred1.h
     A, B = pred1.A, pred1.B
     alpha, beta = criterion.weights
     nv = 8 * M

@@ -46,8 +46,7 @@ import scipy.linalg
 
 from hwpg_cli.com.pbw import banded
 from hwpg_cli.com.pbw.constraints import SupportPolygons
-from hwpg_cli.com.pbw.formulation import (Criterion, Prediction, SparseQP, eq18_law, prediction,
-                                          whole_walk_qp, z_form)
+from hwpg_cli.com.pbw.formulation import Criterion, Prediction, SparseQP, eq18_law, prediction, whole_walk_qp, z_form
 from hwpg_cli.errors import HwpgError, PlanRejected
 
 #: daqp's primal tolerance (its default 1e-6 lets the ZMP leave the polygon by 1e-6 m)
