@@ -13,14 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-
-def _quat_to_matrix(q: np.ndarray) -> np.ndarray:
-    x, y, z, w = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
-    R = np.empty((q.shape[0], 3, 3))
-    R[:, 0, 0], R[:, 0, 1], R[:, 0, 2] = 1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)
-    R[:, 1, 0], R[:, 1, 1], R[:, 1, 2] = 2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)
-    R[:, 2, 0], R[:, 2, 1], R[:, 2, 2] = 2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)
-    return R
+from hwpg_cli.dynamics.batched import quat_to_rotation
 
 
 def se3_log(R: np.ndarray, p: np.ndarray) -> np.ndarray:
@@ -43,7 +36,7 @@ def se3_log(R: np.ndarray, p: np.ndarray) -> np.ndarray:
 
 def configuration_differences(q: np.ndarray) -> np.ndarray:
     """d[k] = q[k+1] ⊖ q[k] for a free-flyer robot: (N−1, nv)."""
-    R = _quat_to_matrix(q[:, 3:7])
+    R = np.moveaxis(quat_to_rotation(q[:, 3:7].T), 2, 0)
     R0t = np.swapaxes(R[:-1], 1, 2)
     Rrel = R0t @ R[1:]
     prel = np.einsum("nij,nj->ni", R0t, q[1:, :3] - q[:-1, :3])

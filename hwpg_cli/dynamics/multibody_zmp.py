@@ -4,13 +4,17 @@ From the rate of the centroidal momentum :math:`\dot h = [\dot p; \dot L]` at
 the CoM :math:`c`: :math:`f = \dot p + m g e_z`, :math:`n = c \times f + \dot L`,
 :math:`ZMP_x = -n_y / f_z`, :math:`ZMP_y = n_x / f_z`.
 
-``computeCentroidalMomentumTimeVariation`` runs its own forward kinematics, so
-unlike ``rnea`` it cannot pick up a stale base placement (PITFALLS).
+The rate of the momentum comes from the batched recursion of ``momentum.py`` (no
+loop over samples); it equals pinocchio's ``computeCentroidalMomentumTimeVariation``
+to rounding (tests/test_dynamics.py).
 """
 
 from __future__ import annotations
 
 import numpy as np
+
+from hwpg_cli.dynamics.momentum import momentum_rate
+from hwpg_cli.dynamics.tree import frozen, kinematic_tree
 
 GRAVITY = 9.81  # [m/s²]
 
@@ -20,24 +24,18 @@ def multibody_zmp(model, data, q: np.ndarray, v: np.ndarray, a: np.ndarray,
     """ZMP and CoM of every sample.
 
     Args:
+        model: the pinocchio model (free-flyer root); ``data`` is unused (kept for callers).
         q, v, a: (N, nq), (N, nv), (N, nv) trajectory.
 
     Returns:
         zmp (N, 2) [m] in the world; com (N, 3) [m].
     """
-    import pinocchio as pin
-
-    n = q.shape[0]
-    dh = np.empty((n, 6))
-    com = np.empty((n, 3))
-    ccmtv = pin.computeCentroidalMomentumTimeVariation
-    for k in range(n):
-        ccmtv(model, data, q[k], v[k], a[k])
-        dh[k] = data.dhg.vector
-        com[k] = data.com[0]
-    mass = data.mass[0]
-    f = dh[:, :3].copy()
-    f[:, 2] += mass * gravity
-    nmt = np.cross(com, f) + dh[:, 3:]
-    zmp = np.column_stack((-nmt[:, 1] / f[:, 2], nmt[:, 0] / f[:, 2]))
-    return zmp, com
+    q, v, a = (np.asarray(x, dtype=float) for x in (q, v, a))
+    tree = frozen(kinematic_tree(model), q, v, a)
+    rate = momentum_rate(tree, q, v, a)
+    f = rate.force.copy()
+    f[:, 2] += tree.mass * gravity
+    # moment about the origin of the inertial forces and of gravity (acting at the CoM)
+    n = rate.torque + np.cross(rate.com, np.array([0.0, 0.0, tree.mass * gravity]))
+    zmp = np.column_stack((-n[:, 1] / f[:, 2], n[:, 0] / f[:, 2]))
+    return zmp, rate.com

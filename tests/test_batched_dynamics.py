@@ -1,0 +1,106 @@
+"""The batched multibody ZMP against pinocchio's computeCentroidalMomentumTimeVariation, sample by sample."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from hwpg_cli.dynamics.multibody_zmp import GRAVITY, multibody_zmp
+from hwpg_cli.dynamics.tree import UnsupportedJoint, kinematic_tree
+from hwpg_cli.language.parser import parse_text
+from hwpg_cli.pipeline import PatternGenerator
+from hwpg_cli.plugins import load_plugins
+from hwpg_cli.robot.model_files import model_file
+from hwpg_cli.robot.robot_file import builtin_robot_names, load_robot_spec
+
+ROOT = Path(__file__).resolve().parents[1]
+MULTIBODY = [n for n in builtin_robot_names() if load_robot_spec(n).multibody]
+
+
+def pinocchio_zmp(model, q, v, a):
+    """The reference: one pinocchio call per sample, ZMP from the centroidal momentum rate."""
+    data = model.createData()
+    zmp, com = np.empty((len(q), 2)), np.empty((len(q), 3))
+    for k in range(len(q)):
+        pin.computeCentroidalMomentumTimeVariation(model, data, q[k], v[k], a[k])
+        dh, c = data.dhg.vector, data.com[0]
+        f = dh[:3] + [0.0, 0.0, data.mass[0] * GRAVITY]
+        n = np.cross(c, f) + dh[3:]
+        zmp[k], com[k] = (-n[1] / f[2], n[0] / f[2]), c
+    return zmp, com
+
+
+def random_motion(model, n, seed, still=()):
+    """n random configurations, velocities and accelerations; the joints ``still`` held fixed."""
+    rng = np.random.default_rng(seed)
+    lo = np.where(np.isfinite(model.lowerPositionLimit), model.lowerPositionLimit, -1.0)
+    hi = np.where(np.isfinite(model.upperPositionLimit), model.upperPositionLimit, 1.0)
+    q = np.array([pin.randomConfiguration(model, np.maximum(lo, -2.0), np.minimum(hi, 2.0)) for _ in range(n)])
+    q[:, :3] = rng.normal(scale=0.5, size=(n, 3))
+    q[:, 2] += 1.0  # keep the CoM above the ground: f_z > 0
+    v = rng.normal(scale=0.5, size=(n, model.nv))
+    a = rng.normal(scale=0.5, size=(n, model.nv))
+    for name in still:
+        jm = model.joints[model.getJointId(name)]
+        q[:, jm.idx_q:jm.idx_q + jm.nq] = q[0, jm.idx_q:jm.idx_q + jm.nq]
+        v[:, jm.idx_v], a[:, jm.idx_v] = 0.0, 0.0
+    return q, v, a
+
+
+def load_model(urdf: str):
+    return pin.buildModelFromUrdf(str(model_file(urdf)), pin.JointModelFreeFlyer())
+
+
+@pytest.mark.parametrize("robot", MULTIBODY)
+def test_random_motions_match_pinocchio(robot):
+    model = load_model(load_robot_spec(robot).urdf)
+    q, v, a = random_motion(model, 300, seed=3)
+    zmp, com = multibody_zmp(model, None, q, v, a)
+    ref_zmp, ref_com = pinocchio_zmp(model, q, v, a)
+    np.testing.assert_allclose(zmp, ref_zmp, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(com, ref_com, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("robot", MULTIBODY)
+def test_still_joints_are_welded_exactly(robot):
+    # arms and head held still (as hwpg holds them): their bodies are merged into their parents'
+    model = load_model(load_robot_spec(robot).urdf)
+    names = list(model.names[2:])
+    still = names[len(names) // 3:]  # a third of the joints move, the rest are still
+    q, v, a = random_motion(model, 200, seed=4, still=still)
+    assert len(kinematic_tree(model).joints) == model.njoints - 1
+    zmp, com = multibody_zmp(model, None, q, v, a)
+    ref_zmp, ref_com = pinocchio_zmp(model, q, v, a)
+    np.testing.assert_allclose(zmp, ref_zmp, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(com, ref_com, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("urdf", ["tiago_description/robots/tiago.urdf",        # prismatic, unbounded revolute
+                                  "icub_description/robots/icub_reduced.urdf"])  # revolute about other axes
+def test_other_joint_kinds_match_pinocchio(urdf):
+    model = load_model(urdf)
+    q, v, a = random_motion(model, 100, seed=5)
+    zmp, _ = multibody_zmp(model, None, q, v, a)
+    np.testing.assert_allclose(zmp, pinocchio_zmp(model, q, v, a)[0], rtol=0, atol=1e-9)
+
+
+def test_a_joint_the_recursion_does_not_know_is_refused():
+    model = pin.Model()
+    model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "root")
+    model.addJoint(1, pin.JointModelSpherical(), pin.SE3.Identity(), "ball")
+    with pytest.raises(UnsupportedJoint, match="ball"):
+        kinematic_tree(model)
+
+
+@pytest.mark.parametrize("script", ["talos-listing1.txt", "talos-toe-gait.txt", "talos-step-over-15cm.txt", "talos-arc.txt"])
+def test_planned_walks_match_pinocchio(script):
+    load_plugins()
+    spec = load_robot_spec("talos")
+    result = PatternGenerator(spec, parse_text((ROOT / "commands" / script).read_text(), script)).run()
+    for motion in (result.motion_stage1, result.motion):
+        ref_zmp, ref_com = pinocchio_zmp(result.robot.model, motion.posture.q, motion.v, motion.a)
+        np.testing.assert_allclose(motion.zmp, ref_zmp, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(motion.com, ref_com, rtol=0, atol=1e-12)
