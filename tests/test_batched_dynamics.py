@@ -95,7 +95,8 @@ def test_a_joint_the_recursion_does_not_know_is_refused():
         kinematic_tree(model)
 
 
-@pytest.mark.parametrize("script", ["talos-listing1.txt", "talos-toe-gait.txt", "talos-step-over-15cm.txt", "talos-arc.txt"])
+@pytest.mark.parametrize("script", ["talos-listing1.txt", "talos-toe-gait.txt", "talos-step-over-15cm.txt",
+                                    "talos-arc.txt"])
 def test_planned_walks_match_pinocchio(script):
     load_plugins()
     spec = load_robot_spec("talos")
