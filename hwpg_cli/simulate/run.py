@@ -12,9 +12,9 @@ import click
 from hwpg_cli.errors import OptionError, PlanRejected
 from hwpg_cli.io.atomic import check_output_path
 from hwpg_cli.simulate.frames import FrameRecorder, default_every, follow_in_gui
-from hwpg_cli.simulate.plan_input import load_plan
+from hwpg_cli.simulate.plan_input import PlanToReplay, load_plan
 from hwpg_cli.simulate.progress import ProgressBar
-from hwpg_cli.simulate.replay import ReplayOptions, replay
+from hwpg_cli.simulate.replay import Recording, ReplayOptions, SampleHook, replay
 from hwpg_cli.simulate.report import format_table
 from hwpg_cli.simulate.result_file import simulation_attrs, simulation_datasets, write_simulation
 from hwpg_cli.simulate.verdict import Verdict, judge
@@ -75,12 +75,9 @@ def simulate_file(path: Path, output: Path | None, options: ReplayOptions, pictu
 
     bar = ProgressBar.for_terminal(f"simulate {Path(path).name}", float(plan.time[-1] - plan.time[0]), quiet)
     try:
-        rec = replay(plan, options, on_sample if hooks else None, bar)
+        rec, verdict = replay_and_write(plan, Path(path), out, options, on_sample if hooks else None, bar)
     finally:
         bar.close()
-    verdict, series = judge(plan, rec)
-    write_simulation(Path(path), out, simulation_datasets(plan, rec, series),
-                     simulation_attrs(plan, rec, verdict, options))
     written = f"{out}:/simulation"
     if recorder is not None:
         recorder.finish()
@@ -94,6 +91,15 @@ def simulate_file(path: Path, output: Path | None, options: ReplayOptions, pictu
         raise PlanRejected(f"{Path(path).name}: the robot fell at t = {verdict.fell_at:.2f} s "
                            f"({verdict.fall_reason}); results in {written}")
     return verdict
+
+
+def replay_and_write(plan: PlanToReplay, path: Path, out: Path, options: ReplayOptions,
+                     on_sample: SampleHook | None = None, bar: ProgressBar | None = None) -> tuple[Recording, Verdict]:
+    """Replay ``plan`` (read from ``path``), judge it, write ``path`` + ``/simulation`` to ``out``."""
+    rec = replay(plan, options, on_sample, bar)
+    verdict, series = judge(plan, rec)
+    write_simulation(path, out, simulation_datasets(plan, rec, series), simulation_attrs(plan, rec, verdict, options))
+    return rec, verdict
 
 
 def model_version_mismatch(robot_model: str) -> str:
