@@ -19,10 +19,11 @@ import numpy as np
 from hwpg_cli.com.base import COM_GENERATORS, ComProblem, ComTrajectory
 from hwpg_cli.com.preview import GRAVITY, CartTable
 from hwpg_cli.com.second_stage import second_stage_correction
+from hwpg_cli.core import ALGORITHMS, Algorithm, StageContext, is_multibody
 from hwpg_cli.feet.base import FOOT_TRAJECTORIES, FeetTrajectories, FootTrajectory
 from hwpg_cli.language.parser import ScriptState
-from hwpg_cli.language.registry import Arg, parameter
 from hwpg_cli.parameters import WalkParameters, parameters_json, walk_parameters
+from hwpg_cli.plugins import load_plugins
 from hwpg_cli.posture.base import POSTURE_REALIZERS, Posture
 from hwpg_cli.robot.robot_file import RobotSpec
 from hwpg_cli.steps.base import STEP_PLANNERS
@@ -33,77 +34,8 @@ from hwpg_cli.zmp.base import ZMP_REFERENCES, ZmpReference
 NAME = "pattern generator"
 
 
-@dataclass(frozen=True)
-class Algorithm:
-    """A ``:SetAlgoForZmpTrajectory`` choice: the strategies of each stage.
-
-    Attributes:
-        name: the script's name for it.
-        help: one line for the docs.
-        zmp_reference, com_generator, feet, posture: strategy names in their registries.
-        second_stage: whether the multibody correction stage runs.
-    """
-
-    name: str
-    help: str
-    zmp_reference: str = "Kajita heuristic"
-    com_generator: str = "Kajita preview control"
-    feet: str = "polynomial feet"
-    posture: str = "waist bound to the CoM"
-    second_stage: bool = True
-
-
-ALGORITHMS: dict[str, Algorithm] = {}
-
-
-def register_algorithm(alg: Algorithm) -> Algorithm:
-    ALGORITHMS[alg.name] = alg
-    return alg
-
-
-register_algorithm(Algorithm("Kajita", "Kajita's heuristic ZMP, preview control, second (multibody) preview stage"))
-register_algorithm(Algorithm("KajitaOneStage", "Kajita's heuristic ZMP and preview control, no second stage",
-                             second_stage=False))
-
-
-def _algorithm_names() -> list[str]:
-    """The algorithms, the default first, then alphabetically (independent of the import order)."""
-    return sorted(ALGORITHMS, key=lambda n: (n != "Kajita", n.lower()))
-
-
-parameter("samplingperiod", Arg("T", float, "s", positive=True, maximum=1.0), default=(0.005,), handler=NAME,
-          help="control period of the generated trajectories")
-parameter("SetAlgoForZmpTrajectory", Arg("algorithm", str, choices=_algorithm_names), default=("Kajita",),
-          handler=NAME,
-          help=lambda: "ZMP/CoM generation: " + "; ".join(f"{n}: {ALGORITHMS[n].help}" for n in _algorithm_names()))
-parameter("SetZMPFrame", Arg("frame", str, choices=("world", "waist")), default=("world",), handler=NAME,
-          help="frame of the ZMP target a real-time client asks for; hwpg stores both (/zmp/reference, "
-               "/zmp/target_waist)")
-
-
-@dataclass(frozen=True, eq=False)
-class StrategyContext:
-    """What strategies may read to build themselves.
-
-    Attributes:
-        state: the parsed script.
-        params: the core parameters.
-        robot: a MultibodyRobot or PointMassRobot.
-        left0, right0: initial sole poses.
-        half_spacing: half the distance between the initial feet [m].
-        com0: initial CoM [m]; com_reference: CoM of the reference pose [m].
-        zmp_origin: where the ZMP chain starts (robot file ``zmp_start``).
-    """
-
-    state: ScriptState
-    params: WalkParameters
-    robot: Any
-    left0: Pose2D
-    right0: Pose2D
-    half_spacing: float
-    com0: np.ndarray
-    com_reference: np.ndarray
-    zmp_origin: Pose2D
+#: the former name of :class:`~hwpg_cli.core.context.StageContext`
+StrategyContext = StageContext
 
 
 @dataclass(frozen=True, eq=False)
@@ -173,9 +105,9 @@ class PatternGenerator:
         self.ctx = self._context()
 
     # -- set-up ---------------------------------------------------------------------------------
-    def _context(self) -> StrategyContext:
+    def _context(self) -> StageContext:
         r = self.robot
-        if getattr(r, "multibody", True) and hasattr(r, "model"):
+        if is_multibody(r):
             left, right = r.sole_placements(r.q_ref)
             poses = [Pose2D(p.translation[0], p.translation[1], float(np.arctan2(p.rotation[1, 0], p.rotation[0, 0])))
                      for p in (left, right)]
@@ -187,7 +119,7 @@ class PatternGenerator:
         com0 = np.array([com_ref[0], com_ref[1], zc])
         half = 0.5 * float(np.hypot(poses[0].x - poses[1].x, poses[0].y - poses[1].y))
         origin = Pose2D(float(com0[0]), float(com0[1]), 0.0) if self.spec.zmp_start == "com" else Pose2D(0.0, 0.0, 0.0)
-        return StrategyContext(self.state, self.params, r, poses[0], poses[1], half, com0, com_ref, origin)
+        return StageContext(self.state, self.params, r, poses[0], poses[1], half, com0, com_ref, origin)
 
     def _timed(self, name: str):
         gen = self
@@ -200,15 +132,12 @@ class PatternGenerator:
                 gen.timings[name] = gen.timings.get(name, 0.0) + _time.perf_counter() - self.t
         return _T()
 
-    def _strategy(self, registry: dict[str, type], name: str):
-        return registry[name].from_context(self.ctx)
-
     # -- the stages -----------------------------------------------------------------------------
     def run(self) -> PlanResult:
         p, alg, ctx = self.params, self.algorithm, self.ctx
         model = CartTable(p.period, float(ctx.com0[2]), GRAVITY)
         with self._timed("footsteps"):
-            planner = STEP_PLANNERS[p.walkmode].from_context(ctx)
+            planner = STEP_PLANNERS.create(p.walkmode, ctx)
             plan = planner.build(ctx)
             timeline = build_timeline(plan, p.period, p.preview_time, p.tds)
         if plan.com_height is not None:
@@ -219,20 +148,20 @@ class PatternGenerator:
         rows = timeline.rows
         time = (np.arange(rows) + 1) * p.period
         with self._timed("zmp reference"):
-            zmp = self._strategy(ZMP_REFERENCES, alg.zmp_reference).generate(plan, timeline)
+            zmp = ZMP_REFERENCES.create(alg.zmp_reference, self.ctx).generate(plan, timeline)
         with self._timed("feet"):
-            feet_gen = self._strategy(FOOT_TRAJECTORIES, feet_name)
+            feet_gen = FOOT_TRAJECTORIES.create(feet_name, self.ctx)
             feet_all = feet_gen.generate(plan, timeline, self.spec.sole)
             feet = FeetTrajectories(_rows(feet_all.left, rows), _rows(feet_all.right, rows))
         problem = ComProblem(model, timeline, plan, zmp, self.spec.sole, ctx.com0, dict(self.state.values))
         with self._timed("stage 1"):
-            com1 = self._strategy(COM_GENERATORS, alg.com_generator).generate(problem)
+            com1 = COM_GENERATORS.create(alg.com_generator, self.ctx).generate(problem)
         if hasattr(feet_gen, "with_com"):
             with self._timed("feet"):
                 feet = feet_gen.with_com(feet, com1, timeline)
         com, motion, motion1 = com1, None, None
-        if hasattr(self.robot, "model"):
-            realizer = self._strategy(POSTURE_REALIZERS, posture_name)
+        if is_multibody(self.robot):
+            realizer = POSTURE_REALIZERS.create(posture_name, self.ctx)
             motion = self._realize(realizer, com1, feet, time, "stage 1")
             if alg.second_stage:
                 motion1 = motion
@@ -285,11 +214,5 @@ def load_robot(spec: RobotSpec):
     return PointMassRobot(spec)
 
 
-def check_strategies() -> None:
-    """Fail loudly (a bug, not bad input) if an algorithm names a strategy nobody registered."""
-    for alg in ALGORITHMS.values():
-        for reg, name in ((ZMP_REFERENCES, alg.zmp_reference), (COM_GENERATORS, alg.com_generator),
-                          (FOOT_TRAJECTORIES, alg.feet), (POSTURE_REALIZERS, alg.posture)):
-            if name not in reg:
-                raise RuntimeError(f"algorithm {alg.name} needs strategy {name!r}, which is not registered")
+load_plugins()  # the facade imports the strategies (never the other way)
 

@@ -11,13 +11,13 @@ import importlib
 import importlib.metadata
 
 BUILTIN = (
+    "hwpg_cli.core",                    # :samplingperiod, :SetAlgoForZmpTrajectory, timing: the core parameters
     "hwpg_cli.steps.step_stack",        # :stepseq, :arc, … → footsteps (walk modes 0, 5)
     "hwpg_cli.zmp.kajita",              # ZMP reference: Kajita heuristic
     "hwpg_cli.feet.polynomial",         # feet: quintic / quartic polynomials
     "hwpg_cli.com.kajita",              # CoM: Kajita preview control
     "hwpg_cli.posture.arm_swing",       # :armparameters
     "hwpg_cli.posture.waist_bound",     # posture: waist bound to the CoM, leg IK
-    "hwpg_cli.pipeline",                # :samplingperiod, :SetAlgoForZmpTrajectory, :SetZMPFrame
     "hwpg_cli.com.pbw.strategy",        # CoM: Wieber's QP (PBW), :setpbwconstraint, :setpbwparameters
     "hwpg_cli.feet.toe",                # toe gait: feet on their toes (eqs. 12-14), :toeparameters, KajitaToe
     "hwpg_cli.zmp.toe",                 # ZMP reference: heel to toe, for the toe gait
@@ -38,7 +38,20 @@ def load_plugins() -> None:
         importlib.import_module(mod)
     for ep in importlib.metadata.entry_points(group="hwpg.plugins"):
         importlib.import_module(ep.value)
-    from hwpg_cli.pipeline import check_strategies
-
     check_strategies()
     _loaded = True
+
+
+def check_strategies() -> None:
+    """Fail loudly (a bug, not bad input) if an algorithm names a strategy nobody registered."""
+    from hwpg_cli.com.base import COM_GENERATORS
+    from hwpg_cli.core.algorithms import ALGORITHMS
+    from hwpg_cli.feet.base import FOOT_TRAJECTORIES
+    from hwpg_cli.posture.base import POSTURE_REALIZERS
+    from hwpg_cli.zmp.base import ZMP_REFERENCES
+
+    for alg in ALGORITHMS.values():
+        for reg, name in ((ZMP_REFERENCES, alg.zmp_reference), (COM_GENERATORS, alg.com_generator),
+                          (FOOT_TRAJECTORIES, alg.feet), (POSTURE_REALIZERS, alg.posture)):
+            if name not in reg:
+                raise RuntimeError(f"algorithm {alg.name} needs strategy {name!r}, which is not registered")

@@ -8,6 +8,7 @@ from typing import Protocol
 import numpy as np
 
 from hwpg_cli.com.preview import CartTable
+from hwpg_cli.core.registry import NamedRegistry, Strategy
 from hwpg_cli.robot.robot_file import SoleSpec
 from hwpg_cli.steps.footsteps import StepPlan
 from hwpg_cli.steps.timeline import Timeline
@@ -57,15 +58,12 @@ class ComTrajectory:
     extra: dict = field(default_factory=dict)
 
 
-class ComGenerator(Protocol):
-    name: str
+class ComGenerator(Strategy, Protocol):
+    """Builds the CoM trajectory (stage 1) of a :class:`ComProblem`."""
 
     def generate(self, problem: ComProblem) -> ComTrajectory: ...
 
 
-COM_GENERATORS: dict[str, type] = {}
-
-
-def register_com_generator(cls: type) -> type:
-    COM_GENERATORS[cls.name] = cls
-    return cls
+#: strategy name → class; strategies add themselves when their module is imported
+COM_GENERATORS: NamedRegistry[ComGenerator] = NamedRegistry("CoM generator")
+register_com_generator = COM_GENERATORS.register

@@ -4,16 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 
+import hwpg_cli.core  # noqa: F401  (registers the core parameters this strategy reads)
 from hwpg_cli.com.base import ComProblem, ComTrajectory, register_com_generator
 from hwpg_cli.com.preview import preview_control, preview_gains
-from hwpg_cli.language.registry import REGISTRY, Arg, parameter
+from hwpg_cli.language.registry import REGISTRY
 
 NAME = "Kajita preview control"
 
-parameter("previewcontroltime", Arg("t", float, "s", positive=True, maximum=100.0), default=(1.6,), handler=NAME,
-          help="preview window of the preview controllers (a multiple of the sampling period)")
-parameter("comheight", Arg("z", float, "m", minimum=0.0, maximum=10.0), default=(0.0,), handler=NAME,
-          help="CoM height of the cart-table model; 0: the robot's reference-pose CoM height")
+# :previewcontroltime and :comheight are core parameters (hwpg_cli.core.parameters), read here
 REGISTRY.handles("previewcontroltime", "Kajita heuristic")
 
 

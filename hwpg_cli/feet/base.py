@@ -7,6 +7,7 @@ from typing import Protocol
 
 import numpy as np
 
+from hwpg_cli.core.registry import NamedRegistry, Strategy
 from hwpg_cli.robot.robot_file import SoleSpec
 from hwpg_cli.steps.footsteps import StepPlan
 from hwpg_cli.steps.timeline import Timeline
@@ -59,7 +60,7 @@ class FeetTrajectories:
         return self.left if side == "left" else self.right
 
 
-class FootTrajectoryGenerator(Protocol):
+class FootTrajectoryGenerator(Strategy, Protocol):
     """Builds the sole trajectories.
 
     A generator whose feet depend on the CoM (a passive toe joint turns with the
@@ -68,14 +69,9 @@ class FootTrajectoryGenerator(Protocol):
     posture on its result.
     """
 
-    name: str
-
     def generate(self, plan: StepPlan, timeline: Timeline, sole: SoleSpec) -> FeetTrajectories: ...
 
 
-FOOT_TRAJECTORIES: dict[str, type] = {}
-
-
-def register_foot_trajectory(cls: type) -> type:
-    FOOT_TRAJECTORIES[cls.name] = cls
-    return cls
+#: strategy name → class; strategies add themselves when their module is imported
+FOOT_TRAJECTORIES: NamedRegistry[FootTrajectoryGenerator] = NamedRegistry("foot-trajectory strategy")
+register_foot_trajectory = FOOT_TRAJECTORIES.register

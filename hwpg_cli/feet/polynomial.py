@@ -18,8 +18,9 @@ import math
 
 import numpy as np
 
+import hwpg_cli.core  # noqa: F401  (registers the core parameters read here)
 from hwpg_cli.feet.base import FeetTrajectories, FootTrajectory, register_foot_trajectory
-from hwpg_cli.language.registry import REGISTRY, Arg, parameter
+from hwpg_cli.language.registry import REGISTRY
 from hwpg_cli.robot.robot_file import SoleSpec
 from hwpg_cli.steps.footsteps import LEFT, StepPlan
 from hwpg_cli.steps.timeline import Timeline
@@ -28,10 +29,7 @@ from hwpg_cli.zmp.kajita import cubic_blend
 NAME = "polynomial feet"
 MODULATION = 0.9  # share of the single support in which x, y and yaw move
 
-parameter("stepheight", Arg("h", float, "m", minimum=0.0, maximum=2.0), default=(0.07,), handler=NAME,
-          help="apex height of the swing foot")
-parameter("omega", Arg("angle", float, "deg", minimum=-60.0, maximum=60.0), default=(0.0,), handler=NAME,
-          help="toe/heel pitch of the swing foot at lift-off (about the toe) and landing (about the heel)")
+# :stepheight and :omega are core parameters (hwpg_cli.core.parameters), first read here
 REGISTRY.handles("singlesupporttime", NAME)
 
 

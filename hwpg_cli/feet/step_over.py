@@ -42,6 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hwpg_cli.core.context import is_multibody
 from hwpg_cli.feet.base import FeetTrajectories, register_foot_trajectory
 from hwpg_cli.feet.polynomial import MODULATION, PolynomialFeet, quintic_blend
 from hwpg_cli.language.registry import REGISTRY, Arg, parameter
@@ -274,7 +275,7 @@ class StepOverFeet:
     def from_context(cls, ctx) -> StepOverFeet:
         state = ctx.state
         profiles = None
-        if hasattr(ctx.robot, "model"):
+        if is_multibody(ctx.robot):
             from hwpg_cli.planners.collision import foot_points
 
             try:

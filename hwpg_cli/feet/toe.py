@@ -68,12 +68,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-import hwpg_cli.steps.step_stack  # noqa: F401  (registers :singlesupporttime, read here and by the polynomial feet)
+import hwpg_cli.core  # noqa: F401  (registers :singlesupporttime, read here and by the polynomial feet)
+from hwpg_cli.core.algorithms import Algorithm, register_algorithm
 from hwpg_cli.errors import RobotFileError
 from hwpg_cli.feet.base import FeetTrajectories, FootTrajectory, register_foot_trajectory
 from hwpg_cli.feet.polynomial import MODULATION, quintic_blend
 from hwpg_cli.language.registry import REGISTRY, Arg, CommandSpec, parameter
-from hwpg_cli.pipeline import Algorithm, register_algorithm
 from hwpg_cli.robot.robot_file import RobotSpec, SoleSpec
 from hwpg_cli.steps.footsteps import LEFT, Footstep, Pose2D, StepPlan
 from hwpg_cli.steps.timeline import Timeline

@@ -98,6 +98,9 @@ class ScriptState:
 
 
 def new_state(file: str, registry: CommandRegistry = REGISTRY) -> ScriptState:
+    """A fresh state holding every registered default (the core parameters' at least)."""
+    import hwpg_cli.core.parameters  # noqa: F401  (the core registers its parameters on import)
+
     return ScriptState(file=file, values=registry.defaults())
 
 

@@ -52,6 +52,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from hwpg_cli.core.context import is_multibody
 from hwpg_cli.errors import BadInput, PlanRejected
 from hwpg_cli.feet.base import FeetTrajectories, FootTrajectory
 from hwpg_cli.feet.step_over import MARGIN_DEFAULT, FootProfile, default_trailing_pitch
@@ -143,7 +144,7 @@ class StepOverPlanner:
     def __init__(self, ctx):
         self.ctx = ctx
         state = ctx.state
-        if not hasattr(ctx.robot, "model"):
+        if not is_multibody(ctx.robot):
             raise BadInput(f"walk mode 2 (stepping over an obstacle) needs a multibody robot with collision "
                            f"geometry; {ctx.robot.spec.name} is a point mass (expected e.g. --robot talos)")
         self.obstacle = obstacle_from_state(state)
@@ -254,7 +255,7 @@ class StepOverPlanner:
         """Timeline, ZMP reference and feet of a layout (they do not depend on the CoM height), cached."""
         key = id(lay)  # layouts are cached per step length, so their ids are stable
         if key not in self._walks:
-            from hwpg_cli.pipeline import ALGORITHMS
+            from hwpg_cli.core.algorithms import ALGORITHMS
             from hwpg_cli.zmp.base import ZMP_REFERENCES
 
             ctx = self.ctx
@@ -273,7 +274,7 @@ class StepOverPlanner:
         """Stage 1 of the walk at CoM height ``zc`` and the four criteria: (verdict, realized q or None)."""
         from hwpg_cli.com.base import COM_GENERATORS, ComProblem
         from hwpg_cli.com.preview import GRAVITY, CartTable
-        from hwpg_cli.pipeline import ALGORITHMS
+        from hwpg_cli.core.algorithms import ALGORITHMS
         from hwpg_cli.planners.collision import self_collision
 
         ctx = replace(self.ctx, com0=np.array([self.ctx.com0[0], self.ctx.com0[1], zc]))

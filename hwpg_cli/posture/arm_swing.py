@@ -12,14 +12,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from hwpg_cli.language.registry import Arg, parameter
+import hwpg_cli.core  # noqa: F401  (registers :armparameters)
 
 NAME = "arm swing"
 ARM_STROKE = 0.0907  # [m] X_max of jrl-walkgen's arm heuristic
 GAIN_SCALE = 0.2  # [m] foot distance at which the stroke is reached with g = 1
 
-parameter("armparameters", Arg("gain", float, minimum=0.0, maximum=10.0), default=(0.5,), handler=NAME,
-          help="arm-swing gain g: hand dx = -g * 0.0907/0.2 * (foot x ahead of the waist); 0 keeps the arms still")
+# :armparameters is a core parameter (hwpg_cli.core.parameters), read here
 
 
 def arm_swing_angles(gain: float, foot_ahead: np.ndarray, dx_dq: float) -> np.ndarray:

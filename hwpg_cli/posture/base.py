@@ -7,6 +7,7 @@ from typing import Protocol
 
 import numpy as np
 
+from hwpg_cli.core.registry import NamedRegistry, Strategy
 from hwpg_cli.feet.base import FeetTrajectories
 
 
@@ -23,17 +24,14 @@ class Posture:
     leg_reach: np.ndarray
 
 
-class PostureRealizer(Protocol):
-    name: str
+class PostureRealizer(Strategy, Protocol):
+    """Realizes a CoM and feet motion as whole-body configurations (multibody robots)."""
 
     def realize(self, com: np.ndarray, com_yaw: np.ndarray, feet: FeetTrajectories, time: np.ndarray) -> Posture:
         """Configurations that put the feet on ``feet`` for the CoM ``com`` (rows, 3) and yaw (rows,)."""
         ...
 
 
-POSTURE_REALIZERS: dict[str, type] = {}
-
-
-def register_posture_realizer(cls: type) -> type:
-    POSTURE_REALIZERS[cls.name] = cls
-    return cls
+#: strategy name → class; strategies add themselves when their module is imported
+POSTURE_REALIZERS: NamedRegistry[PostureRealizer] = NamedRegistry("posture realizer")
+register_posture_realizer = POSTURE_REALIZERS.register

@@ -57,6 +57,9 @@ class MultibodyRobot:
         urdf_path: the URDF file.
     """
 
+    #: a multibody model (:func:`hwpg_cli.core.context.is_multibody`); a PointMassRobot says False
+    multibody = True
+
     def __init__(self, spec: RobotSpec):
         import pinocchio as pin
 

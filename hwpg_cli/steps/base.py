@@ -7,12 +7,17 @@ mode 2) registers its mode here and is picked without changing the pipeline.
 
 from __future__ import annotations
 
-from typing import Any, Protocol
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Protocol
 
+from hwpg_cli.core.registry import Registry, Strategy
 from hwpg_cli.steps.footsteps import StepPlan
 
+if TYPE_CHECKING:
+    from hwpg_cli.core.context import StageContext
 
-class StepPlanner(Protocol):
+
+class StepPlanner(Strategy, Protocol):
     """Builds the footsteps.
 
     A planner may also name the foot-trajectory and posture strategies its
@@ -21,22 +26,24 @@ class StepPlanner(Protocol):
     obstacle needs its own swing splines and upper-body motion.
     """
 
-    name: str
-    feet: str | None
-    posture: str | None
+    @property
+    def feet(self) -> str | None: ...
 
-    def build(self, ctx: Any) -> StepPlan:
+    @property
+    def posture(self) -> str | None: ...
+
+    def build(self, ctx: StageContext) -> StepPlan:
         """Footsteps from the strategy context (script state, parameters, robot)."""
         ...
 
 
 #: walk mode → planner class
-STEP_PLANNERS: dict[int, type] = {}
+STEP_PLANNERS: Registry[int, StepPlanner] = Registry("step planner for walk mode")
 
 
-def register_step_planner(*modes: int):
-    def deco(cls: type) -> type:
+def register_step_planner(*modes: int) -> Callable[[type[StepPlanner]], type[StepPlanner]]:
+    def deco(cls: type[StepPlanner]) -> type[StepPlanner]:
         for m in modes:
-            STEP_PLANNERS[m] = cls
+            STEP_PLANNERS.add(m, cls)
         return cls
     return deco

@@ -16,8 +16,9 @@ from __future__ import annotations
 
 import math
 
+import hwpg_cli.core  # noqa: F401  (registers the core parameters read here)
 from hwpg_cli.language.parser import ScriptState, StepInstruction
-from hwpg_cli.language.registry import REGISTRY, Arg, CommandSpec, parameter
+from hwpg_cli.language.registry import REGISTRY, Arg, CommandSpec
 from hwpg_cli.language.tokens import Location
 from hwpg_cli.steps.arc import arc_steps
 from hwpg_cli.steps.base import register_step_planner
@@ -28,10 +29,7 @@ HANDLER = "step stack"
 #: walk modes this build understands; others say which issue/planner provides them
 WALK_MODES = {0: "x y θ per step", 5: "x y θ tss tds per step"}
 
-parameter("singlesupporttime", Arg("t", float, "s", positive=True, maximum=60.0), default=(0.78,), handler=HANDLER,
-          help="duration of a single-support phase (one swing)")
-parameter("doublesupporttime", Arg("t", float, "s", positive=True, maximum=60.0), default=(0.02,), handler=HANDLER,
-          help="duration of a double-support phase (ZMP transfer between feet)")
+# :singlesupporttime and :doublesupporttime are core parameters (hwpg_cli.core.parameters), read here
 
 
 def _apply_walkmode(state: ScriptState, values: tuple, loc: Location) -> None:
@@ -201,8 +199,8 @@ class StepStack:
     """Relative steps chained from the robot's initial feet (walk modes 0 and 5)."""
 
     name = HANDLER
-    feet = None  # the algorithm's foot trajectories and posture
-    posture = None
+    feet: str | None = None  # the algorithm's foot trajectories and posture
+    posture: str | None = None
 
     @classmethod
     def from_context(cls, ctx) -> StepStack:

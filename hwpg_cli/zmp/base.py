@@ -7,6 +7,7 @@ from typing import Protocol
 
 import numpy as np
 
+from hwpg_cli.core.registry import NamedRegistry, Strategy
 from hwpg_cli.steps.footsteps import StepPlan
 from hwpg_cli.steps.timeline import Timeline
 
@@ -26,18 +27,12 @@ class ZmpReference:
     extra: dict = field(default_factory=dict)
 
 
-class ZmpReferenceGenerator(Protocol):
+class ZmpReferenceGenerator(Strategy, Protocol):
     """Builds the ZMP reference of a step plan."""
-
-    name: str
 
     def generate(self, plan: StepPlan, timeline: Timeline) -> ZmpReference: ...
 
 
 #: strategy name → class; strategies add themselves when their module is imported
-ZMP_REFERENCES: dict[str, type] = {}
-
-
-def register_zmp_reference(cls: type) -> type:
-    ZMP_REFERENCES[cls.name] = cls
-    return cls
+ZMP_REFERENCES: NamedRegistry[ZmpReferenceGenerator] = NamedRegistry("ZMP reference")
+register_zmp_reference = ZMP_REFERENCES.register

@@ -24,10 +24,10 @@ import numpy as np
 
 from hwpg_cli.com.base import ComProblem, ComTrajectory, register_com_generator
 from hwpg_cli.com.kajita import cart_table_trajectory
+from hwpg_cli.core.algorithms import Algorithm, register_algorithm
 from hwpg_cli.errors import PlanRejected
 from hwpg_cli.language.registry import REGISTRY, Arg, CommandSpec
 from hwpg_cli.language.tokens import Location
-from hwpg_cli.pipeline import Algorithm, register_algorithm
 
 NAME = "PBW QP"
 
