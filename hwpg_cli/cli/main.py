@@ -31,6 +31,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "simulate": ("hwpg_cli.cli.simulate:simulate", "Replay a trajectory file in pybullet and judge balance."),
     "validate": ("hwpg_cli.cli.validate:validate", "Check a trajectory file: ZMP, limits, feet, reach, collisions."),
     "export": ("hwpg_cli.cli.export:export", "Export a trajectory file for robot controllers (hrpsys, CSV)."),
+    "view": ("hwpg_cli.cli.view:view", "Write an HTML page that plays a trajectory file in 3D (offline)."),
 }
 
 EXIT_CODES_EPILOG = (
