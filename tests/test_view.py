@@ -15,8 +15,8 @@ import shutil
 
 import numpy as np
 import pytest
-
 from conftest import run_hwpg
+
 from hwpg_cli.view.data import load_view_data
 from hwpg_cli.view.meshes import cluster_vertices, sphere_mesh
 from hwpg_cli.view.support import convex_hull, support_phases
@@ -155,3 +155,14 @@ def test_page_plays_in_headless_chromium(page):
     cols = np.nonzero(start)[1].mean(), np.nonzero(middle)[1].mean()
     assert cols[1] - cols[0] > 20, cols
     assert np.sum(start & middle) < 0.8 * min(start.sum(), middle.sum())
+
+
+def test_plan_does_not_import_the_viewer():
+    import subprocess
+    import sys
+
+    code = ("import sys, hwpg_cli.cli.main, hwpg_cli.cli.plan; "
+            "bad = [m for m in ('meshcat', 'hwpg_cli.view', 'umsgpack') if m in sys.modules]; "
+            "print(bad); sys.exit(bool(bad))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout

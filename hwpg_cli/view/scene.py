@@ -144,7 +144,7 @@ def obstacles(data: ViewData) -> list[dict]:
             for k, c in enumerate(data.obstacles)]
 
 
-def _track(frames: Frames, name: str, kind: str, values: np.ndarray) -> dict:
+def _track(name: str, kind: str, values: np.ndarray) -> dict:
     # three.js's AnimationClip.parse divides the times by fps: they are frame numbers
     times = np.arange(values.shape[0], dtype=np.float32)
     return {"name": name, "type": kind, "times": _f32(times), "values": _f32(values.reshape(-1))}
@@ -157,9 +157,9 @@ def _f32(a: np.ndarray) -> Any:
 
 
 def _clip(frames: Frames, path: str, position: np.ndarray, quaternion: np.ndarray | None = None) -> dict:
-    tracks = [_track(frames, ".position", "vector3", position)]
+    tracks = [_track(".position", "vector3", position)]
     if quaternion is not None:
-        tracks.append(_track(frames, ".quaternion", "quaternion", quaternion))
+        tracks.append(_track(".quaternion", "quaternion", quaternion))
     return {"path": path, "clip": {"fps": frames.fps, "name": "default", "tracks": tracks}}
 
 
