@@ -84,7 +84,7 @@ class WaistBoundRealization:
         for side in SIDES:
             leg = robot.legs[side]
             try:
-                self.legs[side] = LegGeometry.from_model(robot.model, leg.joint_names, robot.spec.legs[side].sole_frame)
+                self.legs[side] = LegGeometry.from_model(robot.model, leg.joint_names, leg.sole_frame_name)
             except LegStructureError:
                 self.newton = True
         # The feet's forward offset from the waist in the reference pose (arm-swing origin).

@@ -12,7 +12,8 @@ from pathlib import Path
 import numpy as np
 
 from hwpg_cli.errors import RobotFileError
-from hwpg_cli.robot.model_files import ModelFilesNotFound, example_robot_data_version, model_file
+from hwpg_cli.robot.model_files import ModelFilesNotFound, example_robot_data_dir, example_robot_data_version
+from hwpg_cli.robot.model_paths import resolve_model_path
 from hwpg_cli.robot.robot_file import SIDES, RobotSpec
 
 
@@ -27,6 +28,7 @@ class Leg:
         q_idx: indices of the leg joints in the configuration vector.
         v_idx: indices in the velocity vector.
         sole_frame_id: pinocchio frame id of the sole.
+        sole_frame_name: its name (``hwpg_<side>_sole`` when the robot file gives an offset).
     """
 
     side: str
@@ -35,6 +37,7 @@ class Leg:
     q_idx: np.ndarray
     v_idx: np.ndarray
     sole_frame_id: int
+    sole_frame_name: str
 
 
 @dataclass(frozen=True)
@@ -64,29 +67,43 @@ class MultibodyRobot:
         import pinocchio as pin
 
         self.spec = spec
-        for key, rel in (("model.urdf", spec.urdf), ("model.srdf", spec.srdf)):
-            try:
-                model_file(rel)
-            except ModelFilesNotFound as exc:
-                raise RobotFileError(f"{spec.source}: {key}: {exc} (expected a path relative to example-robot-data's "
-                                     "robots/ folder, e.g. talos_data/robots/talos_reduced.urdf)") from None
-        self.urdf_path = model_file(spec.urdf)
-        srdf = model_file(spec.srdf)
+        self.urdf_path = resolve_model_path(spec.urdf, spec.base_dir, spec.source, "model.urdf")
+        self.srdf_path = resolve_model_path(spec.srdf, spec.base_dir, spec.source, "model.srdf") if spec.srdf else None
         try:
             self.model = pin.buildModelFromUrdf(str(self.urdf_path), pin.JointModelFreeFlyer())
-            pin.loadReferenceConfigurations(self.model, str(srdf))
+            if self.srdf_path is not None:
+                pin.loadReferenceConfigurations(self.model, str(self.srdf_path))
         except Exception as exc:  # noqa: BLE001 - pinocchio raises plain exceptions
-            raise RobotFileError(f"{spec.source}: cannot load {spec.urdf}: {exc}") from None
-        poses = [entry.key() for entry in self.model.referenceConfigurations]
-        if spec.reference_pose not in poses:
-            raise RobotFileError(f"{spec.source}: model.reference_pose {spec.reference_pose!r} is not in "
-                                 f"{spec.srdf} (expected one of: {', '.join(poses) or 'none'})")
-        self.data = self.model.createData()
+            first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            raise RobotFileError(f"{spec.source}: cannot load {spec.urdf}: {first}") from None
+        q_pose = self._reference_configuration()
         self.legs = {side: self._leg(side) for side in SIDES}
+        self.data = self.model.createData()  # after the sole frames are added
+        self.q_pose = q_pose
         self.arm_swing = self._arm_swing()
         self.mass = float(sum(i.mass for i in self.model.inertias))
-        self.q_ref = self._on_ground(np.array(self.model.referenceConfigurations[spec.reference_pose]))
-        self.model_label = f"{spec.urdf} (example-robot-data {example_robot_data_version()})"
+        self.q_ref = self._on_ground(q_pose)
+        erd = f"example-robot-data {example_robot_data_version()}" if _in_erd(self.urdf_path) else str(self.urdf_path)
+        self.model_label = f"{spec.urdf} ({erd})"
+
+    def _reference_configuration(self) -> np.ndarray:
+        import pinocchio as pin
+
+        spec = self.spec
+        if not spec.reference_joints:
+            poses = [entry.key() for entry in self.model.referenceConfigurations]
+            if spec.reference_pose not in poses:
+                raise RobotFileError(f"{spec.source}: model.reference_pose {spec.reference_pose!r} is not in "
+                                     f"{spec.srdf} (expected one of: {', '.join(poses) or 'none'})")
+            return np.array(self.model.referenceConfigurations[spec.reference_pose])
+        q = pin.neutral(self.model)
+        for name, value in spec.reference_joints.items():
+            jid = self._joint_id(name, "model.reference_pose")
+            if self.model.joints[jid].nq != 1 or jid == 1:
+                raise RobotFileError(f"{spec.source}: model.reference_pose.{name}: not a 1-dof joint (expected the "
+                                     "value of a revolute or prismatic joint)")
+            q[self.model.joints[jid].idx_q] = value
+        return q
 
     # -- checks of the robot file against the model -------------------------------------------
     def _joint_id(self, name: str, key: str) -> int:
@@ -114,7 +131,19 @@ class MultibodyRobot:
             raise RobotFileError(f"{self.spec.source}: legs.{side}.joints: {bad[0]!r} is not a 1-dof joint "
                                  "(expected the leg's revolute joints, hip to ankle)")
         fid = self._frame_id(ls.sole_frame, f"legs.{side}.sole_frame")
-        return Leg(side, ls.joints, ids, q_idx, v_idx, fid)
+        name = ls.sole_frame
+        if ls.has_offset:
+            fid, name = self._add_sole_frame(side, fid, ls.sole_offset), f"hwpg_{side}_sole"
+        return Leg(side, ls.joints, ids, q_idx, v_idx, fid, name)
+
+    def _add_sole_frame(self, side: str, parent: int, offset: tuple[float, ...]) -> int:
+        """A frame at ``offset`` (x, y, z [m], roll, pitch, yaw [rad]) of frame ``parent``."""
+        import pinocchio as pin
+
+        f = self.model.frames[parent]
+        local = pin.SE3(pin.rpy.rpyToMatrix(*offset[3:]), np.array(offset[:3]))
+        return self.model.addFrame(pin.Frame(f"hwpg_{side}_sole", f.parentJoint, parent, f.placement * local,
+                                             pin.FrameType.OP_FRAME))
 
     def _arm_swing(self) -> ArmSwing | None:
         import pinocchio as pin
@@ -122,7 +151,7 @@ class MultibodyRobot:
         a = self.spec.arm_swing
         if a is None:
             return None
-        q = np.array(self.model.referenceConfigurations[self.spec.reference_pose])
+        q = self.q_pose
         q_idx, dx = {}, {}
         arms = (("left", a.left_joint, a.left_hand_frame), ("right", a.right_joint, a.right_hand_frame))
         for side, joint, hand in arms:
@@ -176,3 +205,10 @@ class MultibodyRobot:
     @property
     def path(self) -> Path:
         return self.urdf_path
+
+
+def _in_erd(path: Path) -> bool:
+    try:
+        return Path(path).resolve().is_relative_to(example_robot_data_dir().resolve())
+    except ModelFilesNotFound:
+        return False

@@ -1,21 +1,38 @@
 """Robot files (``robots/*.toml``): parsed and checked into a :class:`RobotSpec`.
 
 A robot file says what the pattern generator needs from a robot and nothing
-else (see ``robots/talos.toml``). ``--robot NAME`` picks a built-in file,
-``--robot path.toml`` any file.
+else (see ``robots/talos.toml`` and ``docs/robots.md``). ``--robot NAME`` picks
+a built-in file, ``--robot path.toml`` any file.
+
+Model paths (``model.urdf``, ``model.srdf``) are absolute, relative to the robot
+file's folder, or relative to example-robot-data's ``robots/`` folder (tried in
+that order, :mod:`hwpg_cli.robot.model_paths`). The copy of the file stored in a
+trajectory starts with ``base_dir = "<the robot file's folder>"`` so that it
+finds the same files when it is read back.
 """
 
 from __future__ import annotations
 
+import json
+import re
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from hwpg_cli.errors import RobotFileError
+from hwpg_cli.robot.soles import SoleSpec, planning_soles, read_soles
 
 DEFAULT_ROBOT = "talos"
 SIDES = ("left", "right")
+#: reference_pose of a robot file that gives the joint values itself
+JOINT_VALUES_POSE = "joint values of the robot file"
+#: walk parameters a robot file may set in its [walk] table (script commands without the colon)
+WALK_KEYS = ("comheight", "singlesupporttime", "doublesupporttime", "stepheight", "previewcontroltime",
+             "samplingperiod", "omega", "armparameters")
+
+__all__ = ["ArmSwingSpec", "LegSpec", "RobotSpec", "SoleSpec", "load_robot_spec", "parse_robot_spec",
+           "resolve_robot_path", "builtin_robot_names", "SIDES", "DEFAULT_ROBOT"]
 
 
 def builtin_robot_dirs() -> list[Path]:
@@ -37,23 +54,20 @@ class LegSpec:
 
     Attributes:
         joints: leg joint names, hip to ankle (multibody robots).
-        sole_frame: name of the sole frame in the model (multibody robots).
+        sole_frame: the model frame the sole is attached to (multibody robots).
+        sole_offset: the sole frame in ``sole_frame``: translation [m] and roll, pitch, yaw [rad]
+            (URDF convention), moved sideways to the middle of the sole rectangle.
         sole_position: initial sole position [m] (point-mass robots).
     """
 
     joints: tuple[str, ...] = ()
     sole_frame: str = ""
+    sole_offset: tuple[float, ...] = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     sole_position: tuple[float, float, float] | None = None
 
-
-@dataclass(frozen=True)
-class SoleSpec:
-    """The sole rectangle in the sole frame [m]."""
-
-    xmin: float
-    xmax: float
-    ymin: float
-    ymax: float
+    @property
+    def has_offset(self) -> bool:
+        return any(v != 0.0 for v in self.sole_offset)
 
 
 @dataclass(frozen=True)
@@ -74,14 +88,19 @@ class RobotSpec:
         name: robot name.
         kind: ``"multibody"`` or ``"point-mass"``.
         source: the file it was read from.
-        text: the file's full text (stored in the trajectory file).
-        urdf, srdf: model files relative to example-robot-data's ``robots/`` folder.
-        reference_pose: SRDF pose the walk starts from.
+        text: the file's full text (stored in the trajectory file), with ``base_dir``.
+        urdf, srdf: model files as written (``srdf`` may be empty).
+        base_dir: the folder relative model paths are tried in first.
+        reference_pose: SRDF pose the walk starts from, or :data:`JOINT_VALUES_POSE`.
+        reference_joints: joint name → value [rad or m] when the file gives the pose.
         zmp_start: where the ZMP chain starts: ``"com"``, the ground projection of the
             initial CoM (no start-up transient), or ``"origin"``, the world origin as in
             jrl-walkgen's tests.
         mass: [kg] point-mass robots only.
         com: initial CoM [m], point-mass robots only.
+        sole: the support rectangle of each sole in its (centred) sole frame [m].
+        soles: the rectangles as written, per side, in the frame + offset of the file [m].
+        walk: default walk parameters (script command name → value), before the script's.
     """
 
     name: str
@@ -91,13 +110,17 @@ class RobotSpec:
     description: str = ""
     urdf: str = ""
     srdf: str = ""
+    base_dir: str = ""
     reference_pose: str = ""
+    reference_joints: dict[str, float] = field(default_factory=dict)
     mass: float = 0.0
     com: tuple[float, float, float] | None = None
     legs: dict[str, LegSpec] = field(default_factory=dict)
     sole: SoleSpec | None = None
+    soles: dict[str, SoleSpec] = field(default_factory=dict)
     arm_swing: ArmSwingSpec | None = None
     zmp_start: str = "com"
+    walk: dict[str, float] = field(default_factory=dict)
 
     @property
     def multibody(self) -> bool:
@@ -136,6 +159,10 @@ def load_robot_spec(name_or_path: str = DEFAULT_ROBOT) -> RobotSpec:
         before = data[: exc.start]
         line, col = before.count(b"\n") + 1, exc.start - (before.rfind(b"\n") + 1) + 1
         raise RobotFileError(f"{path}:{line}:{col}: not UTF-8 text (expected a UTF-8 TOML robot file)") from None
+    if not re.search(r"(?m)^\s*base_dir\s*=", text):
+        # the stored copy must find the model files relative to this folder again
+        text = f"base_dir = {json.dumps(str(path.resolve().parent))}  # added by hwpg: the robot file's folder\n" \
+               + text
     return parse_robot_spec(text, str(path))
 
 
@@ -153,38 +180,87 @@ def parse_robot_spec(text: str, source: str = "<robot>") -> RobotSpec:
     if kind not in ("multibody", "point-mass"):
         raise RobotFileError(f"{source}: model.kind = {kind!r} (expected 'multibody' or 'point-mass')")
     legs_t = r.table("legs")
-    sole_t = r.table("sole")
-    sole = SoleSpec(*(r.get(f"sole.{k}", float, sole_t) for k in ("xmin", "xmax", "ymin", "ymax")))
-    if not (sole.xmin < sole.xmax and sole.ymin < sole.ymax):
-        raise RobotFileError(f"{source}: sole rectangle is empty (expected xmin < xmax and ymin < ymax)")
-    legs: dict[str, LegSpec] = {}
     zmp_start = model.get("zmp_start", "com")
     if zmp_start not in ("com", "origin"):
         raise RobotFileError(f"{source}: model.zmp_start = {zmp_start!r} (expected 'com' or 'origin')")
+    soles = read_soles(data, source)
     common: dict[str, Any] = {"name": name, "kind": kind, "source": source, "text": text,
-                              "description": data.get("description", ""), "sole": sole, "zmp_start": zmp_start}
+                              "description": data.get("description", ""), "zmp_start": zmp_start,
+                              "walk": _walk(r, data), "soles": soles}
     if kind == "multibody":
-        for side in SIDES:
-            t = r.table(f"legs.{side}", legs_t.get(side))
-            joints = r.get(f"legs.{side}.joints", list, t)
-            if not joints or not all(isinstance(j, str) for j in joints):
-                raise RobotFileError(f"{source}: legs.{side}.joints = {joints!r} (expected a list of joint names, "
-                                     "hip to ankle)")
-            legs[side] = LegSpec(joints=tuple(joints), sole_frame=r.get(f"legs.{side}.sole_frame", str, t))
-        arm = None
-        if "arm_swing" in data:
-            a = r.table("arm_swing")
-            arm = ArmSwingSpec(*(r.get(f"arm_swing.{k}", str, a) for k in
-                                 ("left_joint", "right_joint", "left_hand_frame", "right_hand_frame")))
-        return RobotSpec(**common, urdf=r.get("model.urdf", str, model), srdf=r.get("model.srdf", str, model),
-                         reference_pose=r.get("model.reference_pose", str, model), legs=legs, arm_swing=arm)
+        return _multibody(r, data, model, legs_t, soles, common)
+    legs: dict[str, LegSpec] = {}
     for side in SIDES:
         t = r.table(f"legs.{side}", legs_t.get(side))
-        legs[side] = LegSpec(sole_position=r.vec3(f"legs.{side}.sole_position", t))
+        legs[side] = LegSpec(sole_position=r.vec(f"legs.{side}.sole_position", t, 3, "m"))
+    if soles["left"] != soles["right"]:
+        raise RobotFileError(f"{source}: [sole.left] and [sole.right] differ (expected one [sole] rectangle for "
+                             "a point-mass robot)")
     mass = r.get("model.mass", float, model)
     if mass <= 0:
         raise RobotFileError(f"{source}: model.mass = {mass} (expected > 0 kg)")
-    return RobotSpec(**common, mass=mass, com=r.vec3("model.com", model), legs=legs)
+    com = r.vec("model.com", model, 3, "m")
+    return RobotSpec(**common, sole=soles["left"], mass=mass, com=(com[0], com[1], com[2]), legs=legs)
+
+
+def _multibody(r: _Reader, data: dict, model: dict, legs_t: dict, soles: dict[str, SoleSpec],
+               common: dict[str, Any]) -> RobotSpec:
+    source = r.source
+    offsets: dict[str, tuple[float, ...]] = {}
+    legs_raw: dict[str, tuple[tuple[str, ...], str]] = {}
+    for side in SIDES:
+        t = r.table(f"legs.{side}", legs_t.get(side))
+        joints = r.get(f"legs.{side}.joints", list, t)
+        if not joints or not all(isinstance(j, str) for j in joints):
+            raise RobotFileError(f"{source}: legs.{side}.joints = {joints!r} (expected a list of joint names, "
+                                 "hip to ankle)")
+        legs_raw[side] = (tuple(joints), r.get(f"legs.{side}.sole_frame", str, t))
+        xyz = r.vec(f"legs.{side}.sole_offset", t, 3, "m") if "sole_offset" in t else (0.0, 0.0, 0.0)
+        rpy = r.vec(f"legs.{side}.sole_rpy", t, 3, "rad") if "sole_rpy" in t else (0.0, 0.0, 0.0)
+        offsets[side] = xyz + rpy
+    sole, centred = planning_soles(soles, offsets, source)
+    legs = {s: LegSpec(joints=legs_raw[s][0], sole_frame=legs_raw[s][1], sole_offset=centred[s]) for s in SIDES}
+    arm = None
+    if "arm_swing" in data:
+        a = r.table("arm_swing")
+        arm = ArmSwingSpec(*(r.get(f"arm_swing.{k}", str, a) for k in
+                             ("left_joint", "right_joint", "left_hand_frame", "right_hand_frame")))
+    srdf = r.get("model.srdf", str, model) if "srdf" in model else ""
+    pose = model.get("reference_pose")
+    joints_pose: dict[str, float] = {}
+    if isinstance(pose, dict):
+        for k, v in pose.items():
+            if not isinstance(v, (int, float)) or isinstance(v, bool):
+                raise RobotFileError(f"{source}: model.reference_pose.{k} = {v!r} (expected a joint value, "
+                                     "a number [rad])")
+            joints_pose[k] = float(v)
+        pose_name = JOINT_VALUES_POSE
+    elif pose is None:
+        raise RobotFileError(f"{source}: missing key model.reference_pose (expected the name of an SRDF pose, or a "
+                             "table of joint values [rad])")
+    else:
+        pose_name = r.get("model.reference_pose", str, model)
+        if not srdf:
+            raise RobotFileError(f"{source}: model.reference_pose = {pose_name!r} names an SRDF pose, but there is no "
+                                 "model.srdf (expected model.srdf, or [model.reference_pose] with joint values)")
+    base_dir = data.get("base_dir", "")
+    if not isinstance(base_dir, str):
+        raise RobotFileError(f"{source}: base_dir = {base_dir!r} (expected a folder name)")
+    return RobotSpec(**common, urdf=r.get("model.urdf", str, model), srdf=srdf, base_dir=base_dir,
+                     reference_pose=pose_name, reference_joints=joints_pose, legs=legs, sole=sole, arm_swing=arm)
+
+
+def _walk(r: _Reader, data: dict) -> dict[str, float]:
+    if "walk" not in data:
+        return {}
+    t = r.table("walk")
+    out = {}
+    for k in t:
+        if k not in WALK_KEYS:
+            raise RobotFileError(f"{r.source}: walk.{k} is not a walk parameter (expected one of: "
+                                 f"{', '.join(WALK_KEYS)})")
+        out[k] = r.get(f"walk.{k}", float, t)
+    return out
 
 
 class _Reader:
@@ -214,8 +290,8 @@ class _Reader:
             raise RobotFileError(f"{self.source}: {key} = {v!r} (expected {typ.__name__})")
         return v
 
-    def vec3(self, key: str, table: dict) -> tuple[float, float, float]:
+    def vec(self, key: str, table: dict, n: int, units: str) -> tuple[float, ...]:
         v = self.get(key, list, table)
-        if len(v) != 3 or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
-            raise RobotFileError(f"{self.source}: {key} = {v!r} (expected 3 numbers [m])")
-        return (float(v[0]), float(v[1]), float(v[2]))
+        if len(v) != n or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
+            raise RobotFileError(f"{self.source}: {key} = {v!r} (expected {n} numbers [{units}])")
+        return tuple(float(x) for x in v)

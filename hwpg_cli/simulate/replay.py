@@ -17,7 +17,7 @@ import numpy as np
 
 from hwpg_cli.errors import OptionError
 from hwpg_cli.simulate.plan_input import PlanToReplay
-from hwpg_cli.simulate.urdf import fixed_link_offsets, loadable_urdf
+from hwpg_cli.simulate.urdf import loadable_urdf
 from hwpg_cli.simulate.verdict import FallDetector
 from hwpg_cli.simulate.world import World
 
@@ -125,10 +125,6 @@ class Recording:
 SampleHook = Callable[[int, World, Recording], None]
 
 
-def sole_frames_of(plan: PlanToReplay, urdf_text: str) -> dict[str, tuple[str, list]]:
-    return {side: fixed_link_offsets(urdf_text, plan.robot.legs[side].sole_frame) for side in ("left", "right")}
-
-
 def replay(plan: PlanToReplay, options: ReplayOptions, on_sample: SampleHook | None = None,
            progress: Callable[[float], None] | None = None) -> Recording:
     """Replay ``plan`` in pybullet and return what was measured.
@@ -140,12 +136,9 @@ def replay(plan: PlanToReplay, options: ReplayOptions, on_sample: SampleHook | N
         progress: called with the fraction done, now and then.
     """
     options.check(plan.control_period)
-    sole = plan.robot.sole
     legs = {side: plan.robot.legs[side].joints for side in ("left", "right")}
-    soles = {side: plan.robot.legs[side].sole_frame for side in ("left", "right")}
-    boxes = (soles, (sole.xmin, sole.xmax, sole.ymin, sole.ymax)) if options.feet == "box" else None
-    with loadable_urdf(plan.robot.urdf, boxes) as (urdf, original):
-        world = World(urdf, plan.joint_names, sole_frames_of(plan, original), legs, friction=options.friction,
+    with loadable_urdf(plan.robot, options.feet) as (urdf, soles):
+        world = World(urdf, plan.joint_names, soles, legs, friction=options.friction,
                       dt=options.dt, gui=options.gui, solver_iterations=options.solver_iterations)
     try:
         return _run(world, plan, options, on_sample, progress)

@@ -1,8 +1,9 @@
-"""A URDF that pybullet can load: ``package://`` mesh paths made absolute.
+"""A URDF that pybullet can load: mesh paths made absolute, fixed links folded.
 
 example-robot-data's URDFs name their meshes ``package://example-robot-data/robots/...``
-(sometimes with a third slash). pybullet has no ROS package path, so the text
-is rewritten with absolute paths into a temporary file next to nothing else.
+(sometimes with a third slash); a user's URDF may use its own package name or
+paths relative to the URDF. pybullet has no ROS package path and the copy lives
+in a temporary folder, so the text is rewritten with absolute paths.
 """
 
 from __future__ import annotations
@@ -15,134 +16,91 @@ from pathlib import Path
 
 import numpy as np
 
-from hwpg_cli.errors import RobotFileError
-from hwpg_cli.robot.model_files import ModelFilesNotFound, example_robot_data_dir, model_file
+from hwpg_cli.robot.model_files import ModelFilesNotFound, example_robot_data_dir
+from hwpg_cli.robot.model_paths import resolve_model_path
+from hwpg_cli.robot.robot_file import RobotSpec
+from hwpg_cli.simulate.sole_contacts import sole_frames, soles_only
 
 _PACKAGE = re.compile(r"package://+([^/\"'<>\s]+)/")
 
 
-def resolve_package_uris(text: str, robots_dir: Path) -> str:
-    """Replace ``package://PKG/`` by an absolute folder.
+def resolve_package_uris(text: str, robots_dir: Path | None, urdf_dir: Path | None = None) -> str:
+    """Make every mesh path of a URDF absolute.
 
-    ``example-robot-data`` maps to the folder holding ``robots/``; any other package
-    name to ``robots/PKG`` when that folder exists (the older ``package://talos_data/``
-    style); unknown packages are left as they are.
+    ``package://example-robot-data/`` maps to the folder holding ``robots/``; any other
+    package name to ``robots/PKG`` when that folder exists (the older
+    ``package://talos_data/`` style), else to a folder named PKG above the URDF (or the
+    folder above the URDF that holds PKG); unknown packages are left as they are. Plain
+    relative paths are made relative to the URDF's folder, ``file://`` prefixes dropped.
     """
-    share = robots_dir.parent
+    share = robots_dir.parent if robots_dir is not None else None
+    ancestors = list(urdf_dir.resolve().parents) if urdf_dir is not None else []
+    if urdf_dir is not None:
+        ancestors.insert(0, urdf_dir.resolve())
 
     def repl(m: re.Match) -> str:
         pkg = m.group(1)
-        if pkg == "example-robot-data":
+        if pkg == "example-robot-data" and share is not None:
             return f"{share.as_posix()}/"
-        if (robots_dir / pkg).is_dir():
+        if robots_dir is not None and (robots_dir / pkg).is_dir():
             return f"{(robots_dir / pkg).as_posix()}/"
+        for d in ancestors:
+            if d.name == pkg:
+                return f"{d.as_posix()}/"
+            if (d / pkg).is_dir():
+                return f"{(d / pkg).as_posix()}/"
         return m.group(0)
 
-    return _PACKAGE.sub(repl, text)
+    text = _PACKAGE.sub(repl, text)
+    if urdf_dir is None:
+        return text
+
+    def relative(m: re.Match) -> str:
+        name = m.group(2)
+        if name.startswith("file://"):
+            name = name[len("file://"):]
+        if "://" in name or Path(name).is_absolute():
+            return f"{m.group(1)}{name}{m.group(3)}"
+        return f"{m.group(1)}{(urdf_dir.resolve() / name).as_posix()}{m.group(3)}"
+
+    return _FILENAME.sub(relative, text)
+
+
+_FILENAME = re.compile(r"""(filename\s*=\s*["'])([^"']+)(["'])""")
 
 
 @contextlib.contextmanager
-def loadable_urdf(relative: str, sole_boxes: tuple[dict[str, str], tuple[float, float, float, float]] | None = None,
-                  merge_fixed: bool = True) -> Iterator[tuple[Path, str]]:
-    """Yield a temporary copy of a model URDF that pybullet loads well, and the original text.
+def loadable_urdf(spec: RobotSpec, feet: str = "box", merge_fixed: bool = True
+                  ) -> Iterator[tuple[Path, dict[str, tuple[str, list]]]]:
+    """Yield a temporary copy of the robot's URDF that pybullet loads well, and its sole frames.
 
-    The copy has absolute mesh paths, optionally box soles, and its fixed links
-    folded into their parents (:func:`merge_fixed_links`).
+    The copy has absolute mesh paths, collision shapes on the soles only
+    (:func:`~hwpg_cli.simulate.sole_contacts.soles_only`), and its fixed links folded
+    into their parents (:func:`merge_fixed_links`). The sole frames are side →
+    (moving link, placements to the sole frame), for :class:`~hwpg_cli.simulate.world.World`.
 
     Args:
-        relative: URDF path relative to example-robot-data's ``robots`` folder.
-        sole_boxes: ``(side → sole link, sole rectangle)`` to give the feet box
-            collision shapes (:func:`with_sole_boxes`); None keeps the meshes.
+        spec: the robot file (its URDF is found as in :func:`~hwpg_cli.robot.model_paths.resolve_model_path`).
+        feet: ``"box"``: a box of the sole rectangle per foot; ``"mesh"``: the feet's URDF shapes.
         merge_fixed: fold the fixed links.
 
     Raises:
-        RobotFileError: (exit 2) the file is not in the installed example-robot-data.
+        RobotFileError: (exit 2) the URDF cannot be found.
     """
+    path = resolve_model_path(spec.urdf, spec.base_dir, spec.source, "model.urdf")
     try:
-        path = model_file(relative)
-        robots_dir = example_robot_data_dir()
-    except ModelFilesNotFound as exc:
-        raise RobotFileError(str(exc)) from exc
-    original = resolve_package_uris(path.read_text(encoding="utf-8"), robots_dir)
-    text = original
-    if sole_boxes is not None:
-        text = with_sole_boxes(text, *sole_boxes)
+        robots_dir: Path | None = example_robot_data_dir()
+    except ModelFilesNotFound:
+        robots_dir = None
+    original = resolve_package_uris(path.read_text(encoding="utf-8"), robots_dir, path.parent)
+    soles = sole_frames(spec, original)
+    text = soles_only(original, spec, feet)
     if merge_fixed:
         text = merge_fixed_links(text)
     with tempfile.TemporaryDirectory(prefix="hwpg-urdf-") as tmp:
         out = Path(tmp) / path.name
         out.write_text(text, encoding="utf-8")
-        yield out, original
-
-
-#: thickness of the sole boxes that replace the feet's collision meshes [m]
-SOLE_BOX_THICKNESS = 0.02
-
-
-def with_sole_boxes(text: str, sole_links: dict[str, str], rect: tuple[float, float, float, float]) -> str:
-    """Replace the collision shapes of the feet by boxes of the sole rectangle.
-
-    The link carrying each sole frame (its parent through the fixed joint) loses its
-    collision shapes; the sole link gets a box of ``rect = (xmin, xmax, ymin, ymax)``
-    [m] whose bottom face is the sole plane. Contacts are then the box's corners and
-    the centre of pressure under a foot is well defined (a convex hull of the foot
-    mesh touches a plane at one to three points, which rock).
-    """
-    import xml.etree.ElementTree as ET
-
-    root = ET.fromstring(text)
-    parent_of = {j.find("child").get("link"): j.find("parent").get("link")
-                 for j in root.iter("joint") if j.find("child") is not None and j.find("parent") is not None}
-    links = {link.get("name"): link for link in root.iter("link")}
-    xmin, xmax, ymin, ymax = rect
-    for side, sole in sole_links.items():
-        if sole not in links:
-            raise RobotFileError(f"the URDF has no link {sole!r} (sole frame of the {side} foot)")
-        foot = parent_of.get(sole)
-        for name in (foot, sole):
-            if name in links:
-                for col in links[name].findall("collision"):
-                    links[name].remove(col)
-        col = ET.SubElement(links[sole], "collision")
-        centre = f"{(xmin + xmax) / 2:.6f} {(ymin + ymax) / 2:.6f} {SOLE_BOX_THICKNESS / 2:.6f}"
-        ET.SubElement(col, "origin", xyz=centre,
-                      rpy="0 0 0")
-        geom = ET.SubElement(col, "geometry")
-        ET.SubElement(geom, "box", size=f"{xmax - xmin:.6f} {ymax - ymin:.6f} {SOLE_BOX_THICKNESS:.6f}")
-    return ET.tostring(root, encoding="unicode")
-
-
-def _rpy_quat(rpy: tuple[float, float, float]) -> tuple[float, float, float, float]:
-    """Quaternion x, y, z, w of URDF roll-pitch-yaw (R = Rz(y)·Ry(p)·Rx(r))."""
-    import math
-
-    r, p, y = (a / 2 for a in rpy)
-    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
-    return (sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy,
-            cr * cp * cy + sr * sp * sy)
-
-
-def fixed_link_offsets(text: str, link: str) -> tuple[str, list[tuple[tuple, tuple]]]:
-    """The moving link that carries ``link`` through fixed joints, and the joint origins on the way.
-
-    pybullet's ``URDF_MERGE_FIXED_LINKS`` folds fixed links (the sole frames, sensors)
-    into their parent; the frame of a folded link is its carrier's frame composed
-    with these origins (``[(xyz, quat_xyzw), ...]``, carrier first).
-    """
-    import xml.etree.ElementTree as ET
-
-    root = ET.fromstring(text)
-    by_child = {j.find("child").get("link"): j for j in root.iter("joint") if j.find("child") is not None}
-    chain = []
-    current = link
-    while current in by_child and by_child[current].get("type") == "fixed":
-        j = by_child[current]
-        o = j.find("origin")
-        xyz = tuple(float(x) for x in (o.get("xyz", "0 0 0") if o is not None else "0 0 0").split())
-        rpy = tuple(float(x) for x in (o.get("rpy", "0 0 0") if o is not None else "0 0 0").split())
-        chain.append((xyz, _rpy_quat(rpy)))
-        current = j.find("parent").get("link")
-    return current, chain[::-1]
+        yield out, soles
 
 
 def _rpy_matrix(rpy) -> np.ndarray:

@@ -166,15 +166,10 @@ def _below(model, joint: int, joints: set[int]) -> bool:
 
 def collision_model(robot) -> CollisionModel:
     """The (cached) collision model of ``robot``'s legs, or raise :class:`ModelUnavailable`."""
-    from hwpg_cli.robot.model_files import ModelFilesNotFound, example_robot_data_dir, model_file
+    from hwpg_cli.robot.model_paths import package_dirs
 
-    try:
-        srdf = model_file(robot.spec.srdf) if robot.spec.srdf else None
-        robots_dir = example_robot_data_dir()
-    except ModelFilesNotFound as exc:
-        raise ModelUnavailable(f"no collision model ({exc})") from None
-    # URDFs say package://example-robot-data/robots/...: the package folder is share/.
-    dirs = [str(robots_dir.parent.parent), str(robots_dir.parent), str(Path(robot.urdf_path).parent)]
+    srdf = getattr(robot, "srdf_path", None)
+    dirs = package_dirs(robot.urdf_path)
     legs = {jid for s in SIDES for jid in robot.legs[s].joint_ids}
     key = (str(robot.urdf_path), str(srdf), tuple(sorted(legs)))
     return _build(key, robot.model, Path(robot.urdf_path), srdf, dirs, legs)

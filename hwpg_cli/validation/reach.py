@@ -28,7 +28,7 @@ def _leg_points(ctx: CheckContext, robot, kin, side: str) -> tuple[np.ndarray, n
     P, R = kin.parent_position[side], kin.parent_rotation[side]
     leg = robot.legs[side]
     try:
-        g = LegGeometry.from_model(robot.model, leg.joint_names, robot.spec.legs[side].sole_frame)
+        g = LegGeometry.from_model(robot.model, leg.joint_names, leg.sole_frame_name)
     except LegStructureError:
         g = None
     if g is not None:
