@@ -1,4 +1,4 @@
-"""Closed-form and Newton leg IK on Talos: forward-kinematics round trips and structure checks."""
+"""Closed-form leg IK on Talos, and the numerical IK against it: forward-kinematics round trips, structure checks."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import pinocchio as pin
 import pytest
 
 from hwpg_cli.posture.leg_ik import LegGeometry, LegStructureError, solve_leg_ik
-from hwpg_cli.posture.newton_ik import solve_leg_ik_newton
+from hwpg_cli.posture.newton_ik import LegChain, solve_leg_ik_numeric
 from hwpg_cli.robot.model_files import model_file
 
 SIDES = ("left", "right")
@@ -90,23 +90,24 @@ def test_fk_round_trip_random_poses(talos):
     assert ep < 1e-8 and er < 1e-8
 
 
-def test_closed_form_matches_newton(talos):
+def test_closed_form_matches_numerical(talos):
+    """Where the closed form is within the limits, the numerical IK finds the same (knee-forward) solution."""
     model, q_ref = talos
-    data = model.createData()
     geoms = geometries(model)
-    n = 25
+    n = 400
     base_pos, base_rot, soles = random_targets(model, q_ref, n, seed=1)
     for side, geom in geoms.items():
         qc = solve_leg_ik(geom, base_pos, base_rot, *soles[side]).q
-        fid = model.getFrameId(geom.sole_frame)
-        q = q_ref.copy()
-        for k in range(n):  # warm-started from the previous sample, as along a trajectory
-            q[:3], q[3:7] = base_pos[k], pin.Quaternion(base_rot[k]).coeffs()
-            target = pin.SE3(soles[side][1][k], soles[side][0][k])
-            res = solve_leg_ik_newton(model, data, q, geom.joint_names, fid, target)
-            assert res.converged, res.residual
-            np.testing.assert_allclose(res.q[list(geom.q_indices)], qc[k], atol=1e-7)
-            q = res.q
+        ok = geom.within_limits(qc)
+        assert ok.sum() > n // 2
+        chain = LegChain.from_model(model, geom.joint_names, model.getFrameId(geom.sole_frame), q_ref)
+        res = solve_leg_ik_numeric(chain, base_pos[ok], base_rot[ok], soles[side][0][ok], soles[side][1][ok])
+        assert res.converged.all(), res.residual.max()
+        np.testing.assert_allclose(res.q, qc[ok], atol=1e-7)
+        # out of the limits, it stops on a limit and says so
+        if (~ok).any():
+            bad = solve_leg_ik_numeric(chain, base_pos[~ok], base_rot[~ok], soles[side][0][~ok], soles[side][1][~ok])
+            assert not bad.converged.any() and bad.at_limit.any(axis=1).all()
 
 
 def test_half_sitting_recovered(talos):

@@ -17,6 +17,7 @@ from hwpg_cli.feet.base import FeetTrajectories
 from hwpg_cli.posture.arm_swing import arm_swing_angles
 from hwpg_cli.posture.base import Posture, register_posture_realizer
 from hwpg_cli.posture.leg_ik import LegGeometry, LegStructureError, solve_leg_ik
+from hwpg_cli.posture.newton_ik import LegChain, solve_leg_ik_numeric, why_unreachable
 from hwpg_cli.robot.multibody import MultibodyRobot
 from hwpg_cli.robot.robot_file import SIDES
 
@@ -79,14 +80,14 @@ class WaistBoundRealization:
         self.q_ref = q0
         self.R_base_ref = _quat_to_matrix(q0[3:7])
         self.offset = q0[:3] - com_reference  # waist − CoM in the reference pose (yaw 0)
-        self.legs = {}
-        self.newton = False
+        self.legs: dict[str, LegGeometry] = {}
+        self.chains: dict[str, LegChain] = {}
         for side in SIDES:
             leg = robot.legs[side]
             try:
                 self.legs[side] = LegGeometry.from_model(robot.model, leg.joint_names, leg.sole_frame_name)
             except LegStructureError:
-                self.newton = True
+                self.chains[side] = LegChain.from_model(robot.model, leg.joint_names, leg.sole_frame_id, q0)
         # The feet's forward offset from the waist in the reference pose (arm-swing origin).
         left, right = robot.sole_placements(q0)
         self.foot_ahead0 = {"left": left.translation[0] - q0[0], "right": right.translation[0] - q0[0]}
@@ -111,18 +112,18 @@ class WaistBoundRealization:
             ft = feet.side(side)
             pos = ft.position[:n]
             rot = ft.rotation()[:n]
-            if self.newton:
-                res_q, res_reach, ok = self._newton(side, q, pos, rot)
+            if side in self.chains:
+                res_q, res_reach = self._numeric(side, base_pos, base_rot, pos, rot, time)
             else:
-                geom = self.legs[side]
-                res = solve_leg_ik(geom, base_pos, base_rot, pos, rot)
-                res_q, res_reach, ok = res.q, res.reach, res.reachable
-            if not ok.all():
-                k = int(np.argmin(ok))
-                raise PlanRejected(
-                    f"the {side} foot is out of reach at t = {time[k]:.3f} s: hip–ankle distance "
-                    f"{res_reach[k] * 100:.1f} % of the leg length (lower :comheight, shorten the steps, "
-                    f"or check the step sequence)")
+                res = solve_leg_ik(self.legs[side], base_pos, base_rot, pos, rot)
+                res_q, res_reach = res.q, res.reach
+                if not res.reachable.all():
+                    k = int(np.argmin(res.reachable))
+                    length = self.legs[side].thigh + self.legs[side].shank
+                    raise PlanRejected(
+                        f"the {side} foot is out of reach at t = {time[k]:.3f} s: hip–ankle distance "
+                        f"{res_reach[k] * length:.4f} m, {res_reach[k] * 100:.1f} % of the leg length {length:.4f} m "
+                        "(lower :comheight, shorten the steps, or check the step sequence)")
             q[:, self.robot.legs[side].q_idx] = res_q
             reach[:, i] = res_reach
         if self.arm_gain and self.robot.arm_swing is not None:
@@ -135,23 +136,17 @@ class WaistBoundRealization:
         self.check_limits(q, time)
         return Posture(q=q, leg_reach=reach)
 
-    def _newton(self, side: str, q: np.ndarray, pos: np.ndarray, rot: np.ndarray):
-        import pinocchio as pin
-
-        from hwpg_cli.posture.newton_ik import solve_leg_ik_newton
-
-        model, data = self.robot.model, self.robot.model.createData()
-        leg = self.robot.legs[side]
-        out = np.empty((q.shape[0], len(leg.q_idx)))
-        ok = np.ones(q.shape[0], dtype=bool)
-        qk = q[0].copy()
-        for k in range(q.shape[0]):
-            qk[:7] = q[k, :7]
-            res = solve_leg_ik_newton(model, data, qk, leg.joint_ids, leg.sole_frame_id, pin.SE3(rot[k], pos[k]))
-            qk = res.q
-            out[k] = qk[leg.q_idx]
-            ok[k] = res.converged
-        return out, np.where(ok, 0.0, 1.0), ok
+    def _numeric(self, side: str, base_pos: np.ndarray, base_rot: np.ndarray, pos: np.ndarray, rot: np.ndarray,
+                 time: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The numerical IK of a leg the closed form does not fit; reject the plan where it cannot reach."""
+        chain = self.chains[side]
+        res = solve_leg_ik_numeric(chain, base_pos, base_rot, pos, rot)
+        if not res.converged.all():
+            k = int(np.argmin(res.converged))
+            raise PlanRejected(f"the {side} foot is out of reach at t = {time[k]:.3f} s: "
+                               f"{why_unreachable(chain, res, k)} (lower :comheight, shorten the steps, or check "
+                               "the step sequence)")
+        return res.q, res.reach
 
     def moving_joints(self) -> list[int]:
         """Configuration indices of the joints this realization moves."""

@@ -1,7 +1,9 @@
 """Self-collision of the legs: pinocchio + coal (hpp-fcl) on the model's collision geometry.
 
 The pairs are every pair of collision geometries with at least one on a leg
-(a body below a leg joint), minus the pairs the SRDF disables. Each collision
+(a body below a leg joint), minus the pairs the SRDF disables, the pairs of
+links joined by a joint and the pairs touching in the reference pose
+(:mod:`hwpg_cli.validation.collision_pairs`). Each collision
 mesh is replaced by its convex hull: GJK on hulls costs about 0.7 µs a pair
 against 230 µs for the meshes, and a hull contains its mesh, so a hull distance
 is a lower bound of the mesh distance (equal for the convex parts that come
@@ -27,6 +29,7 @@ import numpy as np
 
 from hwpg_cli.robot.robot_file import SIDES
 from hwpg_cli.validation.base import register_check
+from hwpg_cli.validation.collision_pairs import below, excluded_text, select_pairs
 from hwpg_cli.validation.context import CheckContext, ModelUnavailable
 from hwpg_cli.validation.report import CheckResult
 
@@ -42,7 +45,8 @@ class CollisionModel:
         load_seconds: cost of loading the meshes and building the hulls [s].
     """
 
-    def __init__(self, model, urdf: Path, srdf: Path | None, package_dirs: list[str], leg_joint_ids: set[int]):
+    def __init__(self, model, urdf: Path, srdf: Path | None, package_dirs: list[str], leg_joint_ids: set[int],
+                 q_ref: np.ndarray | None = None, touch: float = 0.0):
         import pinocchio as pin
 
         t0 = _time.perf_counter()
@@ -55,9 +59,10 @@ class CollisionModel:
         gm.addAllCollisionPairs()
         if srdf is not None:
             pin.removeCollisionPairs(model, gm, str(srdf))
-        on_leg = [_below(model, g.parentJoint, leg_joint_ids) for g in gm.geometryObjects]
-        # copy the indices: the pair objects die with removeAllCollisionPairs
-        keep = [(int(cp.first), int(cp.second)) for cp in gm.collisionPairs if on_leg[cp.first] or on_leg[cp.second]]
+        on_leg = [below(model, g.parentJoint, leg_joint_ids) for g in gm.geometryObjects]
+        self.selection = select_pairs(model, gm, leg_joint_ids, q_ref, touch)
+        self.excluded = excluded_text(self.selection, [g.name for g in gm.geometryObjects])
+        keep = list(self.selection.keep)
         gm.removeAllCollisionPairs()
         for a, b in keep:
             gm.addCollisionPair(pin.CollisionPair(a, b))
@@ -156,32 +161,29 @@ def _activate(gd, npairs: int, active: set[int]) -> None:
             gd.deactivateCollisionPair(i)
 
 
-def _below(model, joint: int, joints: set[int]) -> bool:
-    while joint > 0:
-        if joint in joints:
-            return True
-        joint = model.parents[joint]
-    return False
+def collision_model(robot, touch: float = 0.0) -> CollisionModel:
+    """The (cached) collision model of ``robot``'s legs, or raise :class:`ModelUnavailable`.
 
-
-def collision_model(robot) -> CollisionModel:
-    """The (cached) collision model of ``robot``'s legs, or raise :class:`ModelUnavailable`."""
+    Args:
+        touch: pairs at most this far apart in the reference pose are left out [m].
+    """
     from hwpg_cli.robot.model_paths import package_dirs
 
     srdf = getattr(robot, "srdf_path", None)
     dirs = package_dirs(robot.urdf_path)
     legs = {jid for s in SIDES for jid in robot.legs[s].joint_ids}
-    key = (str(robot.urdf_path), str(srdf), tuple(sorted(legs)))
-    return _build(key, robot.model, Path(robot.urdf_path), srdf, dirs, legs)
+    q_ref = np.asarray(robot.q_ref, dtype=float)
+    key = (str(robot.urdf_path), str(srdf), tuple(sorted(legs)), q_ref.tobytes(), touch)
+    return _build(key, robot.model, Path(robot.urdf_path), srdf, dirs, legs, q_ref, touch)
 
 
 _CACHE: dict[tuple, CollisionModel] = {}
 
 
-def _build(key, model, urdf, srdf, dirs, legs) -> CollisionModel:
+def _build(key, model, urdf, srdf, dirs, legs, q_ref, touch) -> CollisionModel:
     if key not in _CACHE:
         try:
-            _CACHE[key] = CollisionModel(model, urdf, srdf, dirs, legs)
+            _CACHE[key] = CollisionModel(model, urdf, srdf, dirs, legs, q_ref, touch)
         except (ValueError, RuntimeError, OSError, AttributeError, ImportError) as exc:
             first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
             raise ModelUnavailable(f"cannot load the collision geometry ({first})") from None
@@ -197,7 +199,7 @@ def check_self_collision(ctx: CheckContext) -> CheckResult:
     try:
         robot = ctx.robot()
         loaded = len(_CACHE)
-        cm = collision_model(robot)
+        cm = collision_model(robot, ctx.thresholds.collision_distance)
         if len(_CACHE) > loaded:  # loaded now, not by an earlier validation in this process
             ctx.shared_costs["collision meshes → convex hulls"] = cm.load_seconds
     except ModelUnavailable as exc:
@@ -218,6 +220,8 @@ def check_self_collision(ctx: CheckContext) -> CheckResult:
            f"{len(cm.pair_names)} pairs, convex hulls")
     msg += (", every sample)" if ctx.thresholds.collision_stride == 1 else
             f", all every {ctx.thresholds.collision_stride} samples, {cost['pairs_refined']} close ones every sample)")
+    if cm.excluded:
+        msg += f"; {cm.excluded}"
     if hit.any():
         pairs = sorted({cm.pair_names[int(i)] for i in which[hit]})
         msg = (f"{', '.join(f'{x} – {y}' for x, y in pairs[:3])}{' …' if len(pairs) > 3 else ''} in collision "
