@@ -46,10 +46,11 @@ def plan_text(name: str, text: str, out: Path, spec: Any, overrides: tuple[str, 
     from hwpg_cli.language.parser import parse_override, parse_text
     from hwpg_cli.pipeline import PatternGenerator
     from hwpg_cli.plugins import load_plugins
+    from hwpg_cli.robot.walk_defaults import walk_defaults_state
 
     load_plugins()
     t0 = time.perf_counter()
-    state = parse_text(text, name)
+    state = parse_text(text, name, state=walk_defaults_state(spec, name))
     for i, ov in enumerate(overrides, start=1):
         parse_override(ov, i, state)
     gen = PatternGenerator(spec, state, robot)

@@ -125,15 +125,30 @@ class LegChain:
         return origins, axes, (R @ self.sole_rot).reshape(n, 3, 3), p + (R @ self.sole_pos).reshape(n, 3)
 
     def _extreme_lengths(self) -> tuple[float, float]:
-        """Longest and shortest first→last joint distance over a grid of each joint within its limits."""
+        """Longest and shortest first→last joint distance within the limits [m].
+
+        A grid of the middle joints finds the neighbourhood, a bounded quasi-Newton search the extremum.
+        """
+        from scipy.optimize import minimize
+
         lo, hi = np.maximum(self.lower, -np.pi), np.minimum(self.upper, np.pi)
         grid = np.linspace(0.0, 1.0, 9)
-        q = np.array(np.meshgrid(*[lo[i] + grid * (hi[i] - lo[i]) for i in range(1, len(lo) - 1)],
-                                 indexing="ij")).reshape(len(lo) - 2, -1).T
-        q = np.column_stack([np.zeros(len(q)), q, np.zeros(len(q))])
-        origins = self.forward(q)[0]
-        d = np.linalg.norm(origins[:, -1] - origins[:, 0], axis=1)
-        return float(d.max()), float(d.min())
+        mid = np.array(np.meshgrid(*[lo[i] + grid * (hi[i] - lo[i]) for i in range(1, len(lo) - 1)],
+                                   indexing="ij")).reshape(len(lo) - 2, -1).T
+
+        def dist(x: np.ndarray) -> np.ndarray:
+            x = np.atleast_2d(x)
+            q = np.column_stack([np.zeros(len(x)), x, np.zeros(len(x))])
+            origins = self.forward(q)[0]
+            return np.linalg.norm(origins[:, -1] - origins[:, 0], axis=1)
+
+        d = dist(mid)
+        out = []
+        for sign, start in ((-1.0, mid[int(np.argmax(d))]), (1.0, mid[int(np.argmin(d))])):
+            res = minimize(lambda x, s=sign: s * float(dist(x)[0]), start, method="L-BFGS-B",
+                           bounds=list(zip(lo[1:-1], hi[1:-1])))
+            out.append(max(float(d.max()), -res.fun) if sign < 0 else min(float(d.min()), res.fun))
+        return out[0], out[1]
 
 
 def _with_lengths(chain: LegChain, longest: float, shortest: float) -> LegChain:

@@ -1,7 +1,11 @@
 """The step stack (jrl-walkgen's StepStackHandler): step commands → a :class:`StepPlan`.
 
-Commands: ``:walkmode``, ``:stepseq``, ``:supportfoot``, ``:arc``, ``:lastsupport``,
+Commands: ``:walkmode``, ``:stepseq``, ``:supportfoot``, ``:steps``, ``:arc``, ``:lastsupport``,
 ``:finish``, and the timing parameters ``:singlesupporttime``, ``:doublesupporttime``.
+
+``:stepseq`` hard-codes the foot spacing (jrl-walkgen's HRP-2 scripts write 0.19 m);
+``:supportfoot`` … ``:steps`` … ``:lastsupport`` … ``:finish`` takes it from the robot's
+reference pose, so the same script fits any robot.
 
 Conventions (REFERENCE-BEHAVIOUR.md): each relative step is expressed in the
 frame of the *new* support foot. The first step of a walk is not a swing: it
@@ -93,6 +97,18 @@ REGISTRY.register(CommandSpec(
     apply=_apply_step("arc"),
     help="walk along an arc centred at (x, y) through alpha degrees, starting on support foot (1 left, -1 right)"),
     HANDLER)
+_STEPS = (Arg("x", float, "m"), Arg("dy", float, "m"), Arg("theta", float, "deg"))
+
+
+def _steps_schema(state: ScriptState) -> tuple[Arg, ...]:
+    return _STEPS + _QUINTUPLET[3:] if state.values.get("walkmode", 0) == 5 else _STEPS
+
+
+REGISTRY.register(CommandSpec(
+    name="steps", args=_STEPS, repeat=True, group_schema=_steps_schema, apply=_apply_step("steps"),
+    help="swings after :supportfoot, each in the support foot's frame: x forward, dy sideways beyond the "
+         "robot's own foot spacing (> 0: wider), theta; the spacing comes from the robot's reference pose"),
+    HANDLER)
 REGISTRY.register(CommandSpec(
     name="lastsupport", args=(), apply=_apply_step("lastsupport"),
     help="a last step that brings the feet side by side"), HANDLER)
@@ -129,6 +145,8 @@ def relative_steps(state: ScriptState, half_spacing: float) -> list[RelativeStep
             if not out:
                 raise ins.loc.error(":arc before any support foot (expected :supportfoot first)")
             out.extend(arc_steps(*ins.values, previous=out, half_spacing=half_spacing, loc=ins.loc))
+        elif ins.kind == "steps":
+            out.extend(_spaced_steps(ins, out, half_spacing))
         elif ins.kind == "lastsupport":
             if not out:
                 raise ins.loc.error(":lastsupport with no support foot before it (expected :supportfoot first)")
@@ -137,6 +155,26 @@ def relative_steps(state: ScriptState, half_spacing: float) -> list[RelativeStep
     if len(out) < 2:
         raise state.steps[0].loc.error("the walk has no swing (expected at least one step after the first, which "
                                        "only moves the ZMP onto the support foot)")
+    return out
+
+
+def _spaced_steps(ins: StepInstruction, before: list[RelativeStep], half_spacing: float) -> list[RelativeStep]:
+    """``:steps x dy θ …``: swings whose y is the robot's foot spacing plus dy, on alternating sides."""
+    if not before:
+        raise ins.loc.error(":steps before any support foot (expected :supportfoot first)")
+    k = 5 if ins.walkmode == 5 else 3
+    support = -1 if before[-1].y < 0 else 1  # the foot that just landed
+    out = []
+    for i in range(0, len(ins.values), k):
+        g = ins.values[i:i + k]
+        locs = ins.arg_locs[i:i + k] or (ins.loc,) * k
+        swing = -support
+        y = swing * (2 * half_spacing + g[1])
+        if y * swing <= 0:
+            raise locs[1].error(f":steps dy {g[1]:g} m crosses the feet (expected dy > {-2 * half_spacing:g} m, "
+                                f"the robot's foot spacing being {2 * half_spacing:g} m)")
+        out.append(RelativeStep(g[0], y, g[2], locs[0], *(g[3:5] if k == 5 else (None, None)), y_loc=locs[1]))
+        support = swing
     return out
 
 
