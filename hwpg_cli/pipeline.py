@@ -113,7 +113,7 @@ class PatternGenerator:
                      for p in (left, right)]
             com_ref = r.com(r.q_ref)
         else:
-            poses = [Pose2D(*r.sole0[s][:2], 0.0) for s in ("left", "right")]
+            poses = [Pose2D(float(r.sole0[s][0]), float(r.sole0[s][1]), 0.0) for s in ("left", "right")]
             com_ref = r.com0.copy()
         zc = self.params.com_height if self.params.com_height is not None else float(com_ref[2])
         com0 = np.array([com_ref[0], com_ref[1], zc])

@@ -46,7 +46,8 @@ class Outcome:
 class Work(Protocol):
     """A kind of job: ``prepare`` runs on the client, the call on a worker."""
 
-    noun: str  # "plans", "simulations": for "3 of 40 plans failed"
+    @property
+    def noun(self) -> str: ...  # "plans", "simulations": for "3 of 40 plans failed"
 
     def prepare(self, job: Job) -> Task: ...
 

@@ -64,7 +64,7 @@ def plan(scripts: tuple[Path, ...], output: str | None, robot: str, overrides: t
         what = "for several plans" if many else "since a path ending in / names a folder"
         raise OptionError(f"-o {output}: no such folder (expected an existing folder {what})")
     single = Path(output) if output is not None and not folder else None
-    outdir = Path(output) if folder else None
+    outdir = Path(output) if output is not None and folder else None
     if strict and no_validate:
         raise OptionError("--strict needs the validation: drop --no-validate")
     options = PlanOptions(validate=not no_validate, strict=strict, verbose=verbose)
@@ -84,9 +84,10 @@ def plan(scripts: tuple[Path, ...], output: str | None, robot: str, overrides: t
         return
     from hwpg_cli.batch.work import PlanWork, SweepWork, Work
 
-    work: Work = PlanWork(spec, options)
+    plan_work = PlanWork(spec, options)
+    work: Work = plan_work
     if simulate:
         from hwpg_cli.simulate.replay import ReplayOptions
 
-        work = SweepWork(work, ReplayOptions())
+        work = SweepWork(plan_work, ReplayOptions())
     run_jobs(job_list, work, jobs, scheduler, fail_fast, summary_path, quiet)

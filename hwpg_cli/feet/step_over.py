@@ -199,8 +199,7 @@ def swing_over(obstacle: Obstacle, start: tuple[float, float], target: tuple[flo
     v = start[1] + quintic_blend((t - E) / (tss - 2 * E)) * (target[1] - start[1])
     top = obstacle.top + margin + 0.005
     drop = profile.drop(pitch)
-    low = z = None
-    bump = 0.0
+    bump = 0.0  # (the loop runs at least once: low and z are always set)
     for _ in range(10):
         za = top + bump
         low = clamped_spline([0.0, ta, 0.5 * (ta + tb), tb, tss], [0.0, za, za + apex, za, 0.0])(t)

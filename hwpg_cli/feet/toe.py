@@ -326,6 +326,8 @@ class ToeFeet:
     def with_com(self, feet: FeetTrajectories, com, timeline: Timeline) -> FeetTrajectories:
         """The feet of the toe gait for the stage-1 CoM ``com`` (a ComTrajectory of ``rows`` samples)."""
         plan = self.plan
+        if plan is None:
+            raise RuntimeError("ToeFeet.with_com before generate")  # the pipeline's order, not the user's input
         rows = com.position.shape[0]
         zmp = com.zmp_reference
         phases = toe_phases(plan, timeline, zmp, self.toe)

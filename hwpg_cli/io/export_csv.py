@@ -14,6 +14,7 @@ import csv
 import io
 import json
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -125,7 +126,8 @@ def csv_tables(f) -> dict[str, str]:
         per_sample = [(p, d) for p, d in members
                       if d.ndim >= 1 and d.shape[0] == n and not p.startswith(_NOT_PER_SAMPLE)]
         if per_sample:
-            header, cols = ["time [s]"], [time]
+            header: list[str] = ["time [s]"]
+            cols: list[Any] = [time]
             for p, d in per_sample:
                 _add(header, cols, p, d, n, joint_names)
             out[f"{base}.csv"] = _csv_text(header, cols)

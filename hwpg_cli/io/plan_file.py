@@ -5,6 +5,7 @@ from __future__ import annotations
 import datetime
 import json
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -44,15 +45,20 @@ def footstep_table(result: PlanResult) -> dict[str, np.ndarray]:
     plan, tl, T = result.plan, result.timeline, result.params.period
     end_time = result.time[-1]
     pos, yaw, side, t_land, t_lift = [], [], [], [], []
-    lift_of = {}
+    lift_of: dict[int, list[float]] = {}
     for st, ph in zip(plan.steps, tl.swings):
         lift_of.setdefault(st.side, []).append(ph.ss * T)
     next_lift = {s: iter(v) for s, v in lift_of.items()}
     for s, pose in ((LEFT, plan.left0), (RIGHT, plan.right0)):
-        pos.append((pose.x, pose.y, 0.0)), yaw.append(pose.yaw), side.append(s), t_land.append(0.0)
+        pos.append((pose.x, pose.y, 0.0))
+        yaw.append(pose.yaw)
+        side.append(s)
+        t_land.append(0.0)
         t_lift.append(next(next_lift[s], end_time) if s in next_lift else end_time)
     for st, ph in zip(plan.steps, tl.swings):
-        pos.append((st.target.x, st.target.y, 0.0)), yaw.append(st.target.yaw), side.append(st.side)
+        pos.append((st.target.x, st.target.y, 0.0))
+        yaw.append(st.target.yaw)
+        side.append(st.side)
         t_land.append(ph.end * T)
         t_lift.append(next(next_lift[st.side], end_time))
     return {"position": np.array(pos), "yaw": np.array(yaw), "side": np.array(side, dtype=np.int8),
@@ -130,8 +136,8 @@ def plan_contents(result: PlanResult, script_text: str, script_name: str):
         "created": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
     }
     sole = spec.sole
-    groups = {"footsteps": {"sole_xmin": sole.xmin, "sole_xmax": sole.xmax, "sole_ymin": sole.ymin,
-                            "sole_ymax": sole.ymax}}
+    groups: dict[str, dict[str, Any]] = {
+        "footsteps": {"sole_xmin": sole.xmin, "sole_xmax": sole.xmax, "sole_ymin": sole.ymin, "sole_ymax": sole.ymax}}
     if result.motion is not None:
         groups["joints"] = {
             "joint_names": result.robot.joint_names(), "quat_order": "xyzw",

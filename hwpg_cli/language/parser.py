@@ -64,6 +64,7 @@ class ScriptState:
     walk_loc: Location | None = None
     extra: dict[str, Any] = field(default_factory=dict)
     arg_locs: tuple[Location, ...] = ()
+    cmd_loc: Location | None = None
 
     def set(self, name: str, value: Any, loc: Location) -> None:
         self.values[name] = value

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -44,7 +45,7 @@ class Clearance:
         return k, float(self.distance[k]), self.names[int(self.geometry[k])]
 
 
-_HULLS: dict[str, object] = {}
+_HULLS: dict[str, Any] = {}  # URDF path → pinocchio GeometryModel
 
 
 def _package_dirs(robot) -> list[str]:

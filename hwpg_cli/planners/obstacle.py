@@ -20,6 +20,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from hwpg_cli.language.parser import ScriptState
 from hwpg_cli.language.registry import REGISTRY, Arg, CommandSpec, parameter
@@ -98,7 +99,7 @@ class Obstacle:
         """Height of the top face above the ground [m]."""
         return self.z + self.h
 
-    def to_local(self, points: np.ndarray) -> np.ndarray:
+    def to_local(self, points: ArrayLike) -> np.ndarray:
         """World points (…, 3) → obstacle frame (x along the crossing, from the front face)."""
         p = np.asarray(points, dtype=float) - np.array([self.x, self.y, self.z])
         return p @ self.rotation

@@ -112,8 +112,12 @@ class Verdict:
     def rank(self) -> tuple:
         return (len(CRITERIA) if self.failed is None else self.failed, self.slack)
 
+    def failure(self) -> str:
+        """The criterion that failed, or "passes"."""
+        return "passes" if self.failed is None else CRITERIA[self.failed]
+
     def describe(self) -> str:
-        what = "passes" if self.ok else f"{CRITERIA[self.failed]}: {self.detail}"
+        what = "passes" if self.failed is None else f"{CRITERIA[self.failed]}: {self.detail}"
         return f"CoM height {self.com_height:.3f} m, step length {self.step_length:.3f} m: {what}"
 
 
@@ -373,17 +377,17 @@ class StepOverPlanner:
 
     def search_table(self) -> np.ndarray:
         """(candidates, 3): CoM height [m], step length [m], criterion code (0 passed, 1 + index in CRITERIA)."""
-        return np.array([[v.com_height, v.step_length, 0 if v.ok else 1 + v.failed] for v in self.verdicts])
+        return np.array([[v.com_height, v.step_length, 0 if v.failed is None else 1 + v.failed] for v in self.verdicts])
 
     def rejection(self) -> str:
         ob = self.obstacle
         best = max(self.verdicts, key=Verdict.rank)
-        per_height = {}
+        per_height: dict[float, Verdict] = {}
         for v in self.verdicts:
             if v.com_height not in per_height or v.rank() > per_height[v.com_height].rank():
                 per_height[v.com_height] = v
         heights = sorted(per_height, reverse=True)
-        summary = "; ".join(f"{z:.3f} m: {CRITERIA[per_height[z].failed]} (step {per_height[z].step_length:.3f} m)"
+        summary = "; ".join(f"{z:.3f} m: {per_height[z].failure()} (step {per_height[z].step_length:.3f} m)"
                             for z in heights)
         return (f"cannot step over the {ob.describe()}: no candidate passes (CoM height {heights[0]:.3f}…"
                 f"{heights[-1]:.3f} m, step length {self.lengths()[0]:.3f}…{self.lengths()[-1]:.3f} m, margin "

@@ -146,13 +146,14 @@ def _load(f, path: Path) -> PlotData:
     g = f["footsteps"]
     sole = None
     if all(k in g.attrs for k in ("sole_xmin", "sole_xmax", "sole_ymin", "sole_ymax")):
-        sole = tuple(float(g.attrs[k]) for k in ("sole_xmin", "sole_xmax", "sole_ymin", "sole_ymax"))
+        xmin, xmax, ymin, ymax = (float(g.attrs[k]) for k in ("sole_xmin", "sole_xmax", "sole_ymin", "sole_ymax"))
+        sole = (xmin, xmax, ymin, ymax)
     footsteps = Footsteps(
         position=fs_pos,
-        yaw=_optional(f, "footsteps/yaw", m) if "footsteps/yaw" in f else np.zeros(m),
-        side=_optional(f, "footsteps/side", m, dtype=int) if "footsteps/side" in f else np.zeros(m, int),
-        t_land=_optional(f, "footsteps/t_land", m) if "footsteps/t_land" in f else np.full(m, np.nan),
-        t_liftoff=_optional(f, "footsteps/t_liftoff", m) if "footsteps/t_liftoff" in f else np.full(m, np.nan),
+        yaw=_read(f, "footsteps/yaw", m) if "footsteps/yaw" in f else np.zeros(m),
+        side=_read(f, "footsteps/side", m, dtype=int) if "footsteps/side" in f else np.zeros(m, int),
+        t_land=_read(f, "footsteps/t_land", m) if "footsteps/t_land" in f else np.full(m, np.nan),
+        t_liftoff=_read(f, "footsteps/t_liftoff", m) if "footsteps/t_liftoff" in f else np.full(m, np.nan),
         sole=sole,
     )
     data = PlotData(

@@ -2,7 +2,12 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
+
+if TYPE_CHECKING:
+    from matplotlib.typing import RcKeyType
 
 #: size of every figure [in]; at the default 100 dpi a PNG is 1200 × 750 px
 FIGSIZE = (12.0, 7.5)
@@ -26,7 +31,7 @@ PHASE_STYLE = {
     "right": (COLORS["right"], 0.08, "right support"),
 }
 
-RC = {
+RC: dict[RcKeyType, Any] = {
     "pdf.fonttype": 42,  # embed TrueType fonts, not Type 3 (journals ask for it)
     "ps.fonttype": 42,
     "svg.fonttype": "path",

@@ -42,7 +42,7 @@ def draw_com_zmp_xy(fig, data) -> list[str]:
 
 def draw_feet(fig, data) -> list[str]:
     """Figure 3: foot heights z(t), and the sole pitch when ``:omega`` ≠ 0."""
-    notes = []
+    notes: list[str] = []
     pitched = data.pitch is not None and any(np.nanmax(np.abs(p)) > 1e-9 for p in data.pitch.values())
     axes = fig.subplots(2 if pitched else 1, 1, sharex=True, squeeze=False)[:, 0]
     phases = support_phases(data)

@@ -65,8 +65,8 @@ def swings_over(feet: FeetTrajectories, obstacle: Obstacle, rows: int) -> list[t
         starts = np.flatnonzero(c[:-1] & ~c[1:])
         ends = np.flatnonzero(~c[:-1] & c[1:])
         for a, b in zip(starts, ends):
-            before = obstacle.to_local(f.position[max(a - 1, 0)])[0]
-            after = obstacle.to_local(f.position[min(b, rows - 1)])[0]
+            before = obstacle.to_local(f.position[max(int(a) - 1, 0)])[0]
+            after = obstacle.to_local(f.position[min(int(b), rows - 1)])[0]
             if before < 0.0 and after > obstacle.d:
                 out.append((int(a), int(b), s))
     return sorted(out)

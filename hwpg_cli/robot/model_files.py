@@ -33,7 +33,7 @@ def example_robot_data_dir() -> Path:
         if "example-robot-data" in parts and "robots" in parts:
             i = parts.index("robots")
             if i > 0 and parts[i - 1] == "example-robot-data":
-                return Path(dist.locate_file(Path(*parts[: i + 1])))
+                return Path(str(dist.locate_file(Path(*parts[: i + 1]))))
     raise ModelFilesNotFound(f"{DISTRIBUTION} is installed but has no robots/ folder")
 
 

@@ -107,6 +107,7 @@ class RobotSpec:
     kind: str
     source: str
     text: str
+    sole: SoleSpec
     description: str = ""
     urdf: str = ""
     srdf: str = ""
@@ -116,7 +117,6 @@ class RobotSpec:
     mass: float = 0.0
     com: tuple[float, float, float] | None = None
     legs: dict[str, LegSpec] = field(default_factory=dict)
-    sole: SoleSpec | None = None
     soles: dict[str, SoleSpec] = field(default_factory=dict)
     arm_swing: ArmSwingSpec | None = None
     zmp_start: str = "com"

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import sys
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -60,7 +61,7 @@ def simulate_file(path: Path, output: Path | None, options: ReplayOptions, pictu
             raise OptionError(f"--frames {pictures.frames_dir}: exists and is not a folder")
         pictures.frames_dir.mkdir(parents=True, exist_ok=True)
 
-    hooks = []
+    hooks: list[Callable[..., None]] = []
     recorder = None
     if pictures.wanted:
         every = pictures.every or default_every(plan.control_period)

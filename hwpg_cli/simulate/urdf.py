@@ -13,9 +13,11 @@ import re
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
+from hwpg_cli.errors import RobotFileError
 from hwpg_cli.robot.model_files import ModelFilesNotFound, example_robot_data_dir
 from hwpg_cli.robot.model_paths import resolve_model_path
 from hwpg_cli.robot.robot_file import RobotSpec
@@ -103,6 +105,15 @@ def loadable_urdf(spec: RobotSpec, feet: str = "box", merge_fixed: bool = True
         yield out, soles
 
 
+def _link(joint: Any, tag: str) -> str:
+    """The link a URDF joint names as its ``parent`` or ``child``, or a RobotFileError."""
+    el = joint.find(tag)
+    name = el.get("link") if el is not None else None
+    if name is None:
+        raise RobotFileError(f"the URDF joint {joint.get('name')!r} has no {tag} link (expected <{tag} link=...>)")
+    return name
+
+
 def _rpy_matrix(rpy) -> np.ndarray:
     r, p, y = rpy
     cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
@@ -172,11 +183,11 @@ def merge_fixed_links(text: str, keep: tuple[str, ...] = ()) -> str:
     links = {link.get("name"): link for link in root.findall("link")}
     while True:
         fixed = [j for j in root.findall("joint") if j.get("type") == "fixed"
-                 and j.find("child").get("link") not in keep and j.find("child").get("link") in links]
+                 and _link(j, "child") not in keep and _link(j, "child") in links]
         if not fixed:
             break
         j = fixed[0]
-        parent, child = links[j.find("parent").get("link")], links[j.find("child").get("link")]
+        parent, child = links[_link(j, "parent")], links[_link(j, "child")]
         R, p = _origin(j)
         # inertia
         m1, c1, I1 = _inertial(parent)
@@ -207,10 +218,11 @@ def merge_fixed_links(text: str, keep: tuple[str, ...] = ()) -> str:
                 parent.append(shape)
         # joints hanging from the child
         for k in root.findall("joint"):
-            if k.find("parent").get("link") == child.get("name"):
+            k_parent = k.find("parent")
+            if k_parent is not None and k_parent.get("link") == child.get("name"):
                 Rk, pk = _origin(k)
                 _set_origin(k, R @ Rk, R @ pk + p)
-                k.find("parent").set("link", parent.get("name"))
+                k_parent.set("link", parent.get("name", ""))
         root.remove(j)
         root.remove(child)
         del links[child.get("name")]

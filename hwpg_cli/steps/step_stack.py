@@ -136,8 +136,8 @@ def relative_steps(state: ScriptState, half_spacing: float) -> list[RelativeStep
             for i in range(0, len(ins.values), k):
                 g = ins.values[i:i + k]
                 locs = ins.arg_locs[i:i + k] or (ins.loc,) * k
-                out.append(RelativeStep(g[0], g[1], g[2], locs[0], *(g[3:5] if k == 5 else (None, None)),
-                                        y_loc=locs[1]))
+                tss, tds = (g[3], g[4]) if k == 5 else (None, None)
+                out.append(RelativeStep(g[0], g[1], g[2], locs[0], tss=tss, tds=tds, y_loc=locs[1]))
         elif ins.kind == "supportfoot":
             side = ins.values[0]
             out.append(RelativeStep(0.0, side * half_spacing, 0.0, ins.loc))

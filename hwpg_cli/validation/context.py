@@ -171,6 +171,7 @@ class CheckContext:
         f = self.foot(side)
         toe = self.data.get(f"feet/{side}/toe_joint")
         angle = self.data.get(f"feet/{side}/toe_angle")
+        out: tuple[np.ndarray, np.ndarray] | None
         if rect is None:
             out = None
         elif toe is None or angle is None:

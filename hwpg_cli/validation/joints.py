@@ -45,22 +45,22 @@ def check_joint_limits(ctx: CheckContext) -> CheckResult:
     at_limit = [names[i] for i in np.flatnonzero(~moving & (margin.min(axis=0) <= tol))]
     side = "lower" if bounded_lo[j] and q[k, j] - lo[j] <= up[j] - q[k, j] else "upper"
     if worst < -tol:
-        msg = (f"{names[j]} {-worst:.4g} rad beyond its {side} limit at t = {ctx.at(k):.3f} s "
+        msg = (f"{names[j]} {-worst:.4g} rad beyond its {side} limit at t = {ctx.at(int(k)):.3f} s "
                f"({q[k, j]:.4f} rad, limits [{lo[j]:.4f}, {up[j]:.4f}])")
         n_bad = int((margin < -tol).any(axis=0).sum())
         if n_bad > 1:
             msg += f"; {n_bad} joints beyond a limit"
     else:
-        msg = f"worst margin {worst:.4g} rad ({names[j]}, {side} limit, t = {ctx.at(k):.3f} s)"
+        msg = f"worst margin {worst:.4g} rad ({names[j]}, {side} limit, t = {ctx.at(int(k)):.3f} s)"
         if moving.any():
             mm = np.where(moving[None, :], margin, np.inf)
             km, jm = np.unravel_index(int(np.argmin(mm)), mm.shape)
             if jm != j:
-                msg += f"; of the moving joints {names[jm]} {mm[km, jm]:.4f} rad at t = {ctx.at(km):.3f} s"
+                msg += f"; of the moving joints {names[jm]} {mm[km, jm]:.4f} rad at t = {ctx.at(int(km)):.3f} s"
     if at_limit:
         msg += f"; on a limit and still, as in the reference pose: {', '.join(at_limit)}"
     return CheckResult.measured(POS, POS_TITLE, value=worst, units="rad", comparison=">=", threshold=-tol,
-                                time=ctx.at(k), message=msg, series=per_sample,
+                                time=ctx.at(int(k)), message=msg, series=per_sample,
                                 quantity="smallest distance of a joint to its position limit (< 0 beyond it)")
 
 
@@ -83,11 +83,11 @@ def check_joint_velocities(ctx: CheckContext) -> CheckResult:
     thr = ctx.thresholds.joint_velocity_margin
     worst = float(margin[k, j])
     msg = (f"highest {ratio[kr, jr] * 100:.0f} % of a limit: {names[jr]} {v[kr, jr]:.3f} rad/s "
-           f"(limit {vmax[jr]:g}) at t = {ctx.at(kr):.3f} s")
+           f"(limit {vmax[jr]:g}) at t = {ctx.at(int(kr)):.3f} s")
     if worst < thr:
         n_bad = int((margin < thr).any(axis=0).sum())
-        msg = f"{names[j]} {v[k, j]:.3f} rad/s over its limit {vmax[j]:g} rad/s at t = {ctx.at(k):.3f} s" + (
+        msg = f"{names[j]} {v[k, j]:.3f} rad/s over its limit {vmax[j]:g} rad/s at t = {ctx.at(int(k)):.3f} s" + (
             f"; {n_bad} joints over a limit" if n_bad > 1 else "")
     return CheckResult.measured(VEL, VEL_TITLE, value=worst, units="rad/s", comparison=">=", threshold=thr,
-                                time=ctx.at(k), message=msg, series=margin.min(axis=1),
+                                time=ctx.at(int(k)), message=msg, series=margin.min(axis=1),
                                 quantity="smallest velocity limit minus |joint velocity| (< 0 over the limit)")

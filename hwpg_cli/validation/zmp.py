@@ -21,6 +21,13 @@ def zmp_source(ctx: CheckContext) -> str:
     return "zmp/multibody" if ctx.has("zmp/multibody") else "zmp/reference"
 
 
+def _points(ctx: CheckContext, side: str) -> tuple[np.ndarray, np.ndarray]:
+    pts = ctx.foot_points(side)
+    if pts is None:  # the callers check the sole rectangle first
+        raise ValueError("support_margins needs the sole rectangle of /footsteps")
+    return pts
+
+
 def support_margins(ctx: CheckContext, zmps: list[np.ndarray]) -> list[np.ndarray]:
     """(N,) signed distance [m] of each (N, 2) ZMP to the support polygon (> 0 inside, NaN: no support).
 
@@ -28,7 +35,7 @@ def support_margins(ctx: CheckContext, zmps: list[np.ndarray]) -> list[np.ndarra
     the sole rectangle of the ``/footsteps`` attributes, or the toe area of a foot on its
     toes) of the feet in contact, placed by ``/feet``; it is built once per support phase.
     """
-    parts = [ctx.foot_points(s) for s in SIDES]
+    parts = [_points(ctx, s) for s in SIDES]
     corners = np.concatenate([p[0][:, :, :2] for p in parts], axis=1)  # (N, P, 2)
     mask = np.concatenate([p[1] & ctx.foot(s).contact[:, None] for s, p in zip(SIDES, parts)], axis=1)
     out = [np.full(ctx.n, np.nan) for _ in zmps]

@@ -33,7 +33,7 @@ bisection then names the time).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.linalg import lapack
@@ -95,8 +95,10 @@ class BandedQP:
     sample: np.ndarray
     normal: np.ndarray
     b: np.ndarray
+    #: (box samples, polygon samples, polygon normals x, y), contiguous (set by __post_init__)
+    _rows: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] = field(init=False, repr=False)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         # contiguous copies for values(), which runs once per row the active set adds
         g = self.ne + 4 * self.nbox
         object.__setattr__(self, "_rows", (np.ascontiguousarray(self.sample[self.ne:g:4]),

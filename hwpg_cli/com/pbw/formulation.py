@@ -123,13 +123,13 @@ def prediction(T: float, r: int, N: int, h: float) -> Prediction:
     CAs = As.transpose(0, 2, 1) @ C  # (r, 3): C A_s
     CBs = Bs @ C  # (r,)
     Pfs = np.einsum("sa,iab->isb", CAs, Ap[:N]).reshape(N * r, 3)
-    Pfu = np.zeros((N, r, N))
+    Pfu3 = np.zeros((N, r, N))
     resp = np.vstack((np.zeros(3), S[:N - 1])) @ CAs.T  # (N, r): row m is C A_s A^{m-1} B (m >= 1)
     d = np.clip(lower, 0, N - 1)
     for s in range(r):
-        Pfu[:, s, :] = np.where(lower >= 1, resp[d, s], 0.0)
-        Pfu[np.arange(N), s, np.arange(N)] = CBs[s]
-    Pfu = Pfu.reshape(N * r, N)
+        Pfu3[:, s, :] = np.where(lower >= 1, resp[d, s], 0.0)
+        Pfu3[np.arange(N), s, np.arange(N)] = CBs[s]
+    Pfu = Pfu3.reshape(N * r, N)
     Pts = Ap[N][1:3]
     Ptu = (Ap[:N][::-1] @ B)[:, 1:3].T  # A^{N-1-j} B
     return Prediction(T, r, N, h, A, B, Pzs, Pzu, Pvs, Pvu, Pas, Pau, Pfs, Pfu, Pts, Ptu, As, Bs)
@@ -276,12 +276,16 @@ def whole_walk_qp(pred1: Prediction, criterion: Criterion, x0: np.ndarray, zref:
     Q = alpha * np.outer([0, 1, 0], [0, 1, 0]) + beta * np.outer(C, C)
     rows, cols, vals = [], [], []
     for ax in range(2):
-        rows.append(iu + ax), cols.append(iu + ax), vals.append(np.ones(M))
+        rows.append(iu + ax)
+        cols.append(iu + ax)
+        vals.append(np.ones(M))
         base = iu + 2 + 3 * ax
         for a in range(3):
             for b_ in range(3):
                 if Q[a, b_] != 0.0:
-                    rows.append(base + a), cols.append(base + b_), vals.append(np.full(M, Q[a, b_]))
+                    rows.append(base + a)
+                    cols.append(base + b_)
+                    vals.append(np.full(M, Q[a, b_]))
     P = sp.csc_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(nv, nv))
     c = np.zeros(nv)
     for ax in range(2):
@@ -294,11 +298,17 @@ def whole_walk_qp(pred1: Prediction, criterion: Criterion, x0: np.ndarray, zref:
     for ax in range(2):
         for a in range(3):
             row = np.arange(M) * 6 + 3 * ax + a
-            er.append(row), ec.append(iu + 2 + 3 * ax + a), ev.append(np.ones(M))
-            er.append(row), ec.append(iu + ax), ev.append(np.full(M, -B[a]))
+            er.append(row)
+            ec.append(iu + 2 + 3 * ax + a)
+            ev.append(np.ones(M))
+            er.append(row)
+            ec.append(iu + ax)
+            ev.append(np.full(M, -B[a]))
             for b_ in range(3):
                 if A[a, b_] != 0.0:
-                    er.append(row[1:]), ec.append(iu[:-1] + 2 + 3 * ax + b_), ev.append(np.full(M - 1, -A[a, b_]))
+                    er.append(row[1:])
+                    ec.append(iu[:-1] + 2 + 3 * ax + b_)
+                    ev.append(np.full(M - 1, -A[a, b_]))
             b[3 * ax + a] = A[a] @ x0[:, ax]
     Aeq = sp.csc_matrix((np.concatenate(ev), (np.concatenate(er), np.concatenate(ec))), shape=(6 * M, nv))
     if criterion.constrained:
@@ -343,14 +353,19 @@ def _zmp_rows(pred1: Prediction, polygons, M: int, x0: np.ndarray, iu: np.ndarra
                 if w == 0.0:
                     continue
                 # u_j term
-                rr.append(row), cc.append(iu[j] + ax), vv.append(w * CBs[s])
+                rr.append(row)
+                cc.append(iu[j] + ax)
+                vv.append(w * CBs[s])
                 # x_j term: x_j is a variable of stage j-1 for j >= 1, x0 for j = 0
                 first = j == 0
                 const[first] += w * (CAs[s[first]] @ x0[:, ax])
                 for a in range(3):
                     sel = ~first
-                    rr.append(row[sel]), cc.append(iu[j[sel] - 1] + 2 + 3 * ax + a), vv.append(w * CAs[s[sel], a])
-            lo.append(l_ - const), hi.append(u_ - const)
+                    rr.append(row[sel])
+                    cc.append(iu[j[sel] - 1] + 2 + 3 * ax + a)
+                    vv.append(w * CAs[s[sel], a])
+            lo.append(l_ - const)
+            hi.append(u_ - const)
     nv = 8 * M
     if nrow == 0:
         return sp.csc_matrix((0, nv)), np.zeros(0), np.zeros(0)

@@ -19,12 +19,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from hwpg_cli.com.base import ComProblem, ComTrajectory, register_com_generator
 from hwpg_cli.com.kajita import cart_table_trajectory
 from hwpg_cli.core.algorithms import Algorithm, register_algorithm
+
+if TYPE_CHECKING:
+    from hwpg_cli.com.pbw.solvers import SolveStats
 from hwpg_cli.errors import PlanRejected
 from hwpg_cli.language.registry import REGISTRY, Arg, CommandSpec
 from hwpg_cli.language.tokens import Location
@@ -250,7 +254,7 @@ class PbwQpCom:
 
     def __init__(self, settings: PbwSettings):
         self.settings = settings
-        self.stats = None  # SolveStats of the last generate()
+        self.stats: SolveStats | None = None  # of the last generate()
 
     @classmethod
     def from_context(cls, ctx) -> PbwQpCom:
@@ -289,7 +293,8 @@ class PbwQpCom:
         else:
             crit = Criterion(s.formulation, s.alpha, s.beta)
         walk = Walk(T, r, N, h, crit, polys.shifted(o), ref[o:], x0, M, s.every_sample, o)
-        jerks, self.stats = solve_walk(walk, s.horizon, s.solver)
+        jerks, stats = solve_walk(walk, s.horizon, s.solver)
+        self.stats = stats
         states = np.empty((rows, 3, 2))
         states[:o] = x0
         states[o:] = integrate_jerk(T, r, x0, jerks)
@@ -304,7 +309,7 @@ class PbwQpCom:
                 raise PlanRejected(
                     f"PBW: the ZMP leaves the support polygon by {-margin[worst]:.2e} m at "
                     f"t = {(worst + 1) * T:.3f} s, step {phase.step}: {phase.text} (the solver "
-                    f"{self.stats.backend} is not accurate enough: choose another with "
+                    f"{stats.backend} is not accurate enough: choose another with "
                     f":setpbwparameters SOLVER, or lower the margins)")
         com = cart_table_trajectory(problem, states, zmp)
         verts, counts = polys.vertex_table()
