@@ -254,6 +254,24 @@ class SparseQP:
         return z.reshape(self.M, 8)[:, :2]
 
 
+class _Triplets:
+    """(row, column, value) blocks of a sparse matrix, gathered before it is built."""
+
+    def __init__(self) -> None:
+        self.rows: list[np.ndarray] = []
+        self.cols: list[np.ndarray] = []
+        self.vals: list[np.ndarray] = []
+
+    def add(self, rows: np.ndarray, cols: np.ndarray, vals: np.ndarray) -> None:
+        self.rows.append(rows)
+        self.cols.append(cols)
+        self.vals.append(vals)
+
+    def csc(self, shape: tuple[int, int]) -> sp.csc_matrix:
+        return sp.csc_matrix((np.concatenate(self.vals), (np.concatenate(self.rows), np.concatenate(self.cols))),
+                             shape=shape)
+
+
 def whole_walk_qp(pred1: Prediction, criterion: Criterion, x0: np.ndarray, zref: np.ndarray,
                   polygons, M: int, constrained_samples: np.ndarray | None = None) -> SparseQP:
     """The whole walk of M QP periods as one sparse QP.
@@ -274,43 +292,33 @@ def whole_walk_qp(pred1: Prediction, criterion: Criterion, x0: np.ndarray, zref:
     # Cost: ½ u² + α/2 ċ² + β/2 (C x − zref)², at the QP samples.
     C = np.array([1.0, 0.0, -h])
     Q = alpha * np.outer([0, 1, 0], [0, 1, 0]) + beta * np.outer(C, C)
-    rows, cols, vals = [], [], []
+    Pt = _Triplets()
     for ax in range(2):
-        rows.append(iu + ax)
-        cols.append(iu + ax)
-        vals.append(np.ones(M))
+        Pt.add(iu + ax, iu + ax, np.ones(M))
         base = iu + 2 + 3 * ax
         for a in range(3):
             for b_ in range(3):
                 if Q[a, b_] != 0.0:
-                    rows.append(base + a)
-                    cols.append(base + b_)
-                    vals.append(np.full(M, Q[a, b_]))
-    P = sp.csc_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(nv, nv))
+                    Pt.add(base + a, base + b_, np.full(M, Q[a, b_]))
+    P = Pt.csc((nv, nv))
     c = np.zeros(nv)
     for ax in range(2):
         base = iu + 2 + 3 * ax
         c[base] += -beta * zref[:, ax] * C[0]
         c[base + 2] += -beta * zref[:, ax] * C[2]
     # Dynamics: x_{j+1} − A x_j − B u_j = 0.
-    er, ec, ev = [], [], []
+    Et = _Triplets()
     b = np.zeros(6 * M)
     for ax in range(2):
         for a in range(3):
             row = np.arange(M) * 6 + 3 * ax + a
-            er.append(row)
-            ec.append(iu + 2 + 3 * ax + a)
-            ev.append(np.ones(M))
-            er.append(row)
-            ec.append(iu + ax)
-            ev.append(np.full(M, -B[a]))
+            Et.add(row, iu + 2 + 3 * ax + a, np.ones(M))
+            Et.add(row, iu + ax, np.full(M, -B[a]))
             for b_ in range(3):
                 if A[a, b_] != 0.0:
-                    er.append(row[1:])
-                    ec.append(iu[:-1] + 2 + 3 * ax + b_)
-                    ev.append(np.full(M - 1, -A[a, b_]))
+                    Et.add(row[1:], iu[:-1] + 2 + 3 * ax + b_, np.full(M - 1, -A[a, b_]))
             b[3 * ax + a] = A[a] @ x0[:, ax]
-    Aeq = sp.csc_matrix((np.concatenate(ev), (np.concatenate(er), np.concatenate(ec))), shape=(6 * M, nv))
+    Aeq = Et.csc((6 * M, nv))
     if criterion.constrained:
         # The walk ends at rest: ċ = c̈ = 0 at the last QP sample (both axes).
         last = [iu[-1] + 2 + 3 * ax + a for ax in (0, 1) for a in (1, 2)]
@@ -334,7 +342,8 @@ def _zmp_rows(pred1: Prediction, polygons, M: int, x0: np.ndarray, iu: np.ndarra
     j_of = np.arange(n_samples) // r
     s_of = np.arange(n_samples) % r
     keep = np.ones(n_samples, bool) if constrained is None else constrained[:n_samples]
-    rr, cc, vv, lo, hi = [], [], [], [], []
+    Gt = _Triplets()
+    lo, hi = [], []
     nrow = 0
     for poly_i, poly in enumerate(polygons.polygons):
         samples = np.nonzero((idx == poly_i) & keep)[0]
@@ -353,21 +362,17 @@ def _zmp_rows(pred1: Prediction, polygons, M: int, x0: np.ndarray, iu: np.ndarra
                 if w == 0.0:
                     continue
                 # u_j term
-                rr.append(row)
-                cc.append(iu[j] + ax)
-                vv.append(w * CBs[s])
+                Gt.add(row, iu[j] + ax, w * CBs[s])
                 # x_j term: x_j is a variable of stage j-1 for j >= 1, x0 for j = 0
                 first = j == 0
                 const[first] += w * (CAs[s[first]] @ x0[:, ax])
                 for a in range(3):
                     sel = ~first
-                    rr.append(row[sel])
-                    cc.append(iu[j[sel] - 1] + 2 + 3 * ax + a)
-                    vv.append(w * CAs[s[sel], a])
+                    Gt.add(row[sel], iu[j[sel] - 1] + 2 + 3 * ax + a, w * CAs[s[sel], a])
             lo.append(l_ - const)
             hi.append(u_ - const)
     nv = 8 * M
     if nrow == 0:
         return sp.csc_matrix((0, nv)), np.zeros(0), np.zeros(0)
-    G = sp.csc_matrix((np.concatenate(vv), (np.concatenate(rr), np.concatenate(cc))), shape=(nrow, nv))
+    G = Gt.csc((nrow, nv))
     return G, np.concatenate(lo), np.concatenate(hi)
