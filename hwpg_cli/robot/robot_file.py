@@ -192,7 +192,8 @@ def parse_robot_spec(text: str, source: str = "<robot>") -> RobotSpec:
     legs: dict[str, LegSpec] = {}
     for side in SIDES:
         t = r.table(f"legs.{side}", legs_t.get(side))
-        legs[side] = LegSpec(sole_position=r.vec(f"legs.{side}.sole_position", t, 3, "m"))
+        x, y, z = r.vec(f"legs.{side}.sole_position", t, 3, "m")
+        legs[side] = LegSpec(sole_position=(x, y, z))
     if soles["left"] != soles["right"]:
         raise RobotFileError(f"{source}: [sole.left] and [sole.right] differ (expected one [sole] rectangle for "
                              "a point-mass robot)")

@@ -34,8 +34,22 @@ def rpy_quat(rpy) -> tuple[float, float, float, float]:
             cr * cp * cy + sr * sp * sy)
 
 
+def kinematic_joints(root: ET.Element) -> list[ET.Element]:
+    """The ``<joint>`` elements of the tree (a ``<transmission>`` names joints too, without links)."""
+    return [j for j in root.iter("joint") if j.find("child") is not None and j.find("parent") is not None]
+
+
+def joint_link(joint: ET.Element, tag: str) -> str:
+    """The link a URDF joint names as its ``parent`` or ``child``, or a RobotFileError."""
+    el = joint.find(tag)
+    name = el.get("link") if el is not None else None
+    if name is None:
+        raise RobotFileError(f"the URDF joint {joint.get('name')!r} has no {tag} link (expected <{tag} link=...>)")
+    return name
+
+
 def _joints_by_child(root: ET.Element) -> dict[str, ET.Element]:
-    return {j.find("child").get("link"): j for j in root.iter("joint") if j.find("child") is not None}
+    return {joint_link(j, "child"): j for j in kinematic_joints(root)}
 
 
 def sole_link(root: ET.Element, frame: str, side: str) -> str:
@@ -43,9 +57,9 @@ def sole_link(root: ET.Element, frame: str, side: str) -> str:
     links = {link.get("name") for link in root.iter("link")}
     if frame in links:
         return frame
-    for j in root.iter("joint"):
-        if j.get("name") == frame and j.find("child") is not None:
-            return j.find("child").get("link")
+    for j in kinematic_joints(root):
+        if j.get("name") == frame:
+            return joint_link(j, "child")
     raise RobotFileError(f"the URDF has no link or joint {frame!r} (sole frame of the {side} foot)")
 
 
@@ -62,10 +76,10 @@ def fixed_link_offsets(text: str, link: str) -> tuple[str, list[Placement]]:
     while current in by_child and by_child[current].get("type") == "fixed":
         j = by_child[current]
         o = j.find("origin")
-        xyz = tuple(float(x) for x in (o.get("xyz", "0 0 0") if o is not None else "0 0 0").split())
-        rpy = tuple(float(x) for x in (o.get("rpy", "0 0 0") if o is not None else "0 0 0").split())
-        chain.append((xyz, rpy_quat(rpy)))
-        current = j.find("parent").get("link")
+        x, y, z = (float(v) for v in (o.get("xyz", "0 0 0") if o is not None else "0 0 0").split())
+        r, p, w = (float(v) for v in (o.get("rpy", "0 0 0") if o is not None else "0 0 0").split())
+        chain.append(((x, y, z), rpy_quat((r, p, w))))
+        current = joint_link(j, "parent")
     return current, chain[::-1]
 
 
@@ -85,9 +99,8 @@ def sole_frames(spec: RobotSpec, text: str) -> dict[str, tuple[str, list[Placeme
 
 def _descendants(root: ET.Element, link: str) -> set[str]:
     children: dict[str, list[str]] = {}
-    for j in root.iter("joint"):
-        if j.find("parent") is not None and j.find("child") is not None:
-            children.setdefault(j.find("parent").get("link"), []).append(j.find("child").get("link"))
+    for j in kinematic_joints(root):
+        children.setdefault(joint_link(j, "parent"), []).append(joint_link(j, "child"))
     out, todo = set(), [link]
     while todo:
         cur = todo.pop()
@@ -105,7 +118,7 @@ def foot_links(root: ET.Element, spec: RobotSpec) -> set[str]:
         joint = next((j for j in root.iter("joint") if j.get("name") == ankle), None)
         if joint is None or joint.find("child") is None:
             raise RobotFileError(f"the URDF has no joint {ankle!r} ({side} leg)")
-        out |= _descendants(root, joint.find("child").get("link"))
+        out |= _descendants(root, joint_link(joint, "child"))
     return out
 
 

@@ -13,15 +13,13 @@ import re
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
-from hwpg_cli.errors import RobotFileError
 from hwpg_cli.robot.model_files import ModelFilesNotFound, example_robot_data_dir
 from hwpg_cli.robot.model_paths import resolve_model_path
 from hwpg_cli.robot.robot_file import RobotSpec
-from hwpg_cli.simulate.sole_contacts import sole_frames, soles_only
+from hwpg_cli.simulate.sole_contacts import joint_link, sole_frames, soles_only
 
 _PACKAGE = re.compile(r"package://+([^/\"'<>\s]+)/")
 
@@ -105,15 +103,6 @@ def loadable_urdf(spec: RobotSpec, feet: str = "box", merge_fixed: bool = True
         yield out, soles
 
 
-def _link(joint: Any, tag: str) -> str:
-    """The link a URDF joint names as its ``parent`` or ``child``, or a RobotFileError."""
-    el = joint.find(tag)
-    name = el.get("link") if el is not None else None
-    if name is None:
-        raise RobotFileError(f"the URDF joint {joint.get('name')!r} has no {tag} link (expected <{tag} link=...>)")
-    return name
-
-
 def _rpy_matrix(rpy) -> np.ndarray:
     r, p, y = rpy
     cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
@@ -183,11 +172,11 @@ def merge_fixed_links(text: str, keep: tuple[str, ...] = ()) -> str:
     links = {link.get("name"): link for link in root.findall("link")}
     while True:
         fixed = [j for j in root.findall("joint") if j.get("type") == "fixed"
-                 and _link(j, "child") not in keep and _link(j, "child") in links]
+                 and joint_link(j, "child") not in keep and joint_link(j, "child") in links]
         if not fixed:
             break
         j = fixed[0]
-        parent, child = links[_link(j, "parent")], links[_link(j, "child")]
+        parent, child = links[joint_link(j, "parent")], links[joint_link(j, "child")]
         R, p = _origin(j)
         # inertia
         m1, c1, I1 = _inertial(parent)

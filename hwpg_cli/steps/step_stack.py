@@ -173,7 +173,8 @@ def _spaced_steps(ins: StepInstruction, before: list[RelativeStep], half_spacing
         if y * swing <= 0:
             raise locs[1].error(f":steps dy {g[1]:g} m crosses the feet (expected dy > {-2 * half_spacing:g} m, "
                                 f"the robot's foot spacing being {2 * half_spacing:g} m)")
-        out.append(RelativeStep(g[0], y, g[2], locs[0], *(g[3:5] if k == 5 else (None, None)), y_loc=locs[1]))
+        tss, tds = (g[3], g[4]) if k == 5 else (None, None)
+        out.append(RelativeStep(g[0], y, g[2], locs[0], tss=tss, tds=tds, y_loc=locs[1]))
         support = swing
     return out
 
