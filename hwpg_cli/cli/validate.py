@@ -28,7 +28,8 @@ VALIDATE_EPILOG = (
 @click.option("--strict", is_flag=True, help="Exit 3 if any check fails.")
 @click.option("--no-write", is_flag=True, help="Do not store the report in the file's /validation group.")
 @click.option("--collision-stride", type=click.IntRange(min=1), default=5, show_default=True,
-              help="Check every leg collision pair every K samples (the close pairs at every sample); 1: all.")
+              help="1: check every leg collision pair at every sample; otherwise conservative advancement "
+                   "(the same collisions and minimum, far fewer distances).")
 @click.option("--no-collision", is_flag=True, help="Skip the self-collision check (the slowest).")
 @click.option("-v", "--verbose", is_flag=True, help="Also print what each check cost.")
 @click.option("-q", "--quiet", is_flag=True, help="Print only the verdict line.")

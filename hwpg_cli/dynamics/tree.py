@@ -9,7 +9,7 @@ raises :class:`UnsupportedJoint` (no silent approximation).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -53,10 +53,15 @@ class TreeJoint:
 
 @dataclass(frozen=True, eq=False)
 class KinematicTree:
-    """The joints in pinocchio's order (every parent before its children); ``mass`` [kg] in all."""
+    """The joints in pinocchio's order (every parent before its children); ``mass`` [kg] in all.
+
+    ``welds``: in a :func:`frozen` tree, every welded joint → (the kept ancestor it moves with,
+    its rotation and translation [m] in that ancestor's frame).
+    """
 
     joints: tuple[TreeJoint, ...]
     mass: float
+    welds: dict[int, tuple[int, np.ndarray, np.ndarray]] = field(default_factory=dict)
 
 
 def kinematic_tree(model) -> KinematicTree:
@@ -105,8 +110,10 @@ def _kind(jm, jid: int, model) -> tuple[str, np.ndarray, bool]:
     raise UnsupportedJoint(f"joint {model.names[jid]!r} ({name}): expected a 1-dof revolute or prismatic joint")
 
 
-def frozen(tree: KinematicTree, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> KinematicTree:
-    """The tree with every joint that does not move over (q, v, a) welded to its parent.
+def frozen(tree: KinematicTree, q: np.ndarray, v: np.ndarray | None = None, a: np.ndarray | None = None
+           ) -> KinematicTree:
+    """The tree with every joint that does not move over (q, v, a) welded to its parent
+    (over q alone when v and a are not given: placements only).
 
     A joint whose configuration is the same at every sample, with zero velocity and
     acceleration, holds its body rigidly to the parent's: the two bodies are one
@@ -114,7 +121,11 @@ def frozen(tree: KinematicTree, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> 
     joint placement. Exact, and it spares the work for arms and head held still.
     """
     still_q = np.all(q == q[:1], axis=0) if q.shape[0] else np.ones(q.shape[1], bool)
-    still_v = ~np.any(v, axis=0) & ~np.any(a, axis=0)
+    nv = max(j.idx_v + (6 if j.kind == FREE_FLYER else 1) for j in tree.joints)
+    still_v = np.ones(nv, bool)
+    for x in (v, a):
+        if x is not None:
+            still_v &= ~np.any(x, axis=0)
     out: dict[int, TreeJoint] = {}
     weld: dict[int, tuple[int, np.ndarray, np.ndarray]] = {}  # welded id → (kept ancestor, R, p in it)
     for j in tree.joints:
@@ -131,7 +142,7 @@ def frozen(tree: KinematicTree, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> 
         else:
             out[j.id] = TreeJoint(j.id, parent, j.kind, j.axis, j.idx_q, j.idx_v, j.unbounded, rotation,
                                   translation, j.mass, j.lever, j.inertia)
-    return KinematicTree(tuple(out.values()), tree.mass)
+    return KinematicTree(tuple(out.values()), tree.mass, weld)
 
 
 def _fixed_motion(j: TreeJoint, qj: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -177,7 +177,7 @@ def self_collision(robot, q: np.ndarray) -> tuple[float, int, str]:
         return float("inf"), 0, ""
     if not cm.pair_names:
         return float("inf"), 0, ""
-    best, which, _ = cm.distances(robot.model, q, stride=4, band=0.05)
+    best, which, _ = cm.distances(robot.model, q, exhaustive=False, threshold=0.0)
     finite = np.where(np.isnan(best), np.inf, best)
     k = int(np.argmin(finite))
     a, b = cm.pair_names[int(which[k])]

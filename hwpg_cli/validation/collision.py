@@ -9,15 +9,9 @@ against 230 µs for the meshes, and a hull contains its mesh, so a hull distance
 is a lower bound of the mesh distance (equal for the convex parts that come
 close on Talos: thighs, knees, ankles).
 
-Three passes keep the cost down: bounding spheres of the hulls (one numpy
-expression per strided sample) rule out the pairs that stay far apart; the
-other pairs are measured every ``collision_stride`` samples; then, at every
-sample, only the pairs that came within ``collision_band`` at a strided sample.
-A sphere bound never exceeds the hull distance, so a pair it rules out is
-farther than the band wherever it was measured. With the default stride 5, a pair left out is farther than the
-band at samples at most two periods away from any sample; on Talos walks a pair
-distance changes by at most 8 mm a period, so the band (5 cm, widened to the
-largest change seen between strided samples) is safe.
+Which pair distances are measured is decided by conservative advancement
+(advancement.py): bounds that cannot miss a collision rule out the others, and
+the result is the exhaustive check's (the same collisions and the same minimum).
 """
 
 from __future__ import annotations
@@ -84,72 +78,53 @@ class CollisionModel:
         assert all((int(cp.first), int(cp.second)) == ab for cp, ab in zip(gm.collisionPairs, keep))
         self.load_seconds = _time.perf_counter() - t0
 
-    def distances(self, model, q: np.ndarray, stride: int, band: float) -> tuple[np.ndarray, np.ndarray, dict]:
+    def distances(self, model, q: np.ndarray, exhaustive: bool, threshold: float
+                  ) -> tuple[np.ndarray, np.ndarray, dict]:
         """Per-sample smallest pair distance [m] and the pair index achieving it.
 
+        ``exhaustive``: every pair at every sample. Otherwise conservative advancement
+        (advancement.py): the same collisions and the same minimum, NaN at the samples
+        where no pair came within the level of the minimum (or of ``threshold``).
+
         Returns:
-            (N,) distances, (N,) pair indices, and cost figures (seconds, pairs refined).
+            (N,) distances, (N,) pair indices, and cost figures (seconds, distances measured).
         """
         import pinocchio as pin
 
+        from hwpg_cli.dynamics.tree import kinematic_tree
+        from hwpg_cli.validation.advancement import SLACK, PairGeometry, advance, support_of
+
         gm = self.geom_model
-        npairs = len(self.pair_names)
-        n = q.shape[0]
+        n, npairs = q.shape[0], len(self.pair_names)
         data, gd = model.createData(), pin.GeometryData(gm)
         results = gd.distanceResults
-        stride = max(1, int(stride))
-        strided = np.unique(np.r_[np.arange(0, n, stride), n - 1]) if n else np.zeros(0, int)
         t0 = _time.perf_counter()
-        # Pass 0: sphere bounds at the strided samples; only the pairs that may come
-        # within the band are measured.
-        joints = np.unique(self.sphere_joint)
-        centres = np.empty((strided.shape[0], self.sphere_joint.shape[0], 3))
-        Rj = np.empty((joints.shape[0], 3, 3))
-        pj = np.empty((joints.shape[0], 3))
-        slot = np.searchsorted(joints, self.sphere_joint)
-        for row, k in enumerate(strided):
-            pin.forwardKinematics(model, data, q[k])
-            for s, j in enumerate(joints):
-                M = data.oMi[int(j)]
-                Rj[s], pj[s] = M.rotation, M.translation
-            centres[row] = np.einsum("gij,gj->gi", Rj[slot], self.sphere_centre) + pj[slot]
-        a, b = self.pairs[:, 0], self.pairs[:, 1]
-        bound = (np.linalg.norm(centres[:, a] - centres[:, b], axis=2)
-                 - self.sphere_radius[a] - self.sphere_radius[b])
-        slack = np.abs(np.diff(bound, axis=0)).max() if bound.shape[0] > 1 else 0.0
-        candidates = np.flatnonzero(bound.min(axis=0) < max(band, slack))
-        _activate(gd, npairs, set(candidates.tolist()))
-        # Pass 1: the candidates at the strided samples; the others keep their bound.
-        D = bound.copy()
-        for row, k in enumerate(strided):
-            pin.computeDistances(model, data, gm, gd, q[k])
-            D[row, candidates] = [results[int(i)].min_distance for i in candidates]
-        t1 = _time.perf_counter()
-        best = np.full(n, np.inf)
-        which = np.zeros(n, dtype=int)
-        # The minimum at a strided sample is a measured distance (a bound only if no pair was measured).
-        measured = D[:, candidates] if candidates.size else D
-        ids = candidates if candidates.size else np.arange(npairs)
-        best[strided] = measured.min(axis=1)
-        which[strided] = ids[measured.argmin(axis=1)]
-        refined: list[int] = []
-        if stride > 1 and n > 1:
-            jump = np.abs(np.diff(D, axis=0)).max() if D.shape[0] > 1 else 0.0
-            band = max(band, float(jump))
-            refined = [int(i) for i in np.flatnonzero(D.min(axis=0) < band)]
-            if refined:
-                _activate(gd, npairs, set(refined))
-                rest = np.setdiff1d(np.arange(n), strided)
-                for k in rest:
-                    i = pin.computeDistances(model, data, gm, gd, q[k])
-                    best[k], which[k] = results[i].min_distance, i
-            else:  # every pair stays farther than the band: the strided samples tell the minimum
-                rest = np.setdiff1d(np.arange(n), strided)
-                best[rest] = np.nan
-        t2 = _time.perf_counter()
-        cost = {"pass1_seconds": t1 - t0, "pass1_samples": int(strided.shape[0]), "pass2_seconds": t2 - t1,
-                "pairs_measured": int(candidates.shape[0]), "pairs_refined": len(refined), "band": band}
-        return best, which, cost
+        _activate(gd, npairs, set(range(npairs)))
+        if exhaustive or n == 0:
+            best, which = np.empty(n), np.zeros(n, dtype=int)
+            for k in range(n):
+                i = pin.computeDistances(model, data, gm, gd, q[k])
+                best[k], which[k] = results[i].min_distance, i
+            return best, which, {"seconds": _time.perf_counter() - t0, "measured": n * npairs,
+                                 "samples": n}
+        # an upper bound of the smallest distance: every pair at a few samples
+        level = min(results[pin.computeDistances(model, data, gm, gd, q[k])].min_distance
+                    for k in np.unique(np.linspace(0, n - 1, 9).astype(int)))
+        distance = pin.computeDistance
+
+        def measure(k: int, ids: list[int]) -> tuple[np.ndarray, np.ndarray]:
+            pin.updateGeometryPlacements(model, data, gm, gd, q[k])
+            res = [distance(gm, gd, i) for i in ids]
+            gap = np.array([r.getNearestPoint2() - r.getNearestPoint1() for r in res])
+            norm = np.linalg.norm(gap, axis=1, keepdims=True)
+            return np.array([r.min_distance for r in res]), gap / np.where(norm > 0.0, norm, 1.0)
+
+        geo = PairGeometry(self.pairs, self.sphere_joint, self.sphere_centre, self.sphere_radius,
+                           tuple(support_of(g) for g in gm.geometryObjects))
+        m = advance(kinematic_tree(model), geo, q, measure, float(level), threshold)
+        best = np.where(m.best <= m.level + SLACK, m.best, np.nan)  # exact up to the level (advancement.py)
+        return best, m.which, {"seconds": _time.perf_counter() - t0, "measured": m.count, "samples": m.samples,
+                               "level": m.level}
 
 
 def _activate(gd, npairs: int, active: set[int]) -> None:
@@ -207,19 +182,19 @@ def check_self_collision(ctx: CheckContext) -> CheckResult:
     if not cm.pair_names:
         return CheckResult.skipped(NAME, TITLE, "the model ships no collision geometry on the legs")
     q = np.asarray(ctx["joints/q"], dtype=float)
-    best, which, cost = cm.distances(robot.model, q, ctx.thresholds.collision_stride, ctx.thresholds.collision_band)
+    thr = ctx.thresholds.collision_distance
+    best, which, cost = cm.distances(robot.model, q, ctx.thresholds.collision_stride == 1, thr)
     finite = np.where(np.isnan(best), np.inf, best)
     k = int(np.argmin(finite))
     worst = float(finite[k])
     a, b = cm.pair_names[int(which[k])]
-    thr = ctx.thresholds.collision_distance
     hit = finite <= thr
     closest = f"closest {a} – {b} {worst * 1e3:.1f} mm" if worst > 0 else \
         f"deepest {a} – {b}, {-worst * 1e3:.1f} mm into each other,"
     msg = (f"{closest} at t = {ctx.at(k):.3f} s (> {thr * 1e3:g} mm; "
            f"{len(cm.pair_names)} pairs, convex hulls")
-    msg += (", every sample)" if ctx.thresholds.collision_stride == 1 else
-            f", all every {ctx.thresholds.collision_stride} samples, {cost['pairs_refined']} close ones every sample)")
+    msg += (", every pair at every sample)" if ctx.thresholds.collision_stride == 1 else
+            f", {cost['measured']} distances measured of {len(cm.pair_names) * len(best)} by conservative advancement)")
     if cm.excluded:
         msg += f"; {cm.excluded}"
     if hit.any():

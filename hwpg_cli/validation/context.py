@@ -48,10 +48,8 @@ class Thresholds:
             kinematics of ``/joints/q`` and the same corner of ``/feet`` [m].
         reach: largest allowed hip–ankle distance as a fraction of the leg length [-].
         collision_distance: the legs' collision hulls must stay farther apart than this [m].
-        collision_stride: every pair is checked every ``collision_stride`` samples, the pairs
-            that come close at every sample (1: every pair at every sample).
-        collision_band: pairs whose distance at the strided samples comes below this
-            [m] are checked at every sample.
+        collision_stride: 1: every collision pair at every sample (exhaustive); any other
+            value: conservative advancement (validation/advancement.py), same collisions and minimum.
     """
 
     zmp_margin: float = 0.0
@@ -63,7 +61,6 @@ class Thresholds:
     reach: float = 1.0
     collision_distance: float = 0.0
     collision_stride: int = 5
-    collision_band: float = 0.05
 
 
 class ModelUnavailable(Exception):
