@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import gzip
+import json
+
 import h5py
 import numpy as np
 import pytest
-from conftest import ROOT
+from conftest import DATA, ROOT
 
 SCRIPTS = sorted((ROOT / "commands").glob("*.txt"))
 
@@ -44,6 +47,99 @@ def test_script_plans_on_its_robot(planned, script):
             assert abs(f[f"feet/{side}/position"][-1, 2]) < 1e-12
         assert np.abs(f["com/velocity"][-1]).max() < 1e-3
         assert f.attrs["multibody"] == (robot == "talos")
+
+
+#: scripts that reproduce jrl-walkgen exactly (:zmpsmoothing jrl-walkgen, said in their header): with the
+#: 20 ms double support its smoothed reference is outside the new sole just after each lift-off
+JRL_WALKGEN = {"hrp2-listing1.txt", "hrp2-straightwalking.txt"}
+
+
+def _checks(path) -> dict[str, dict]:
+    with h5py.File(path, "r") as f:
+        return {c["name"]: c for c in json.loads(f["validation"].attrs["checks"])}
+
+
+@pytest.mark.parametrize("script", SCRIPTS, ids=lambda p: p.name)
+def test_script_passes_every_check_on_its_robot(planned, script):
+    checks = _checks(planned(f"commands/{script.name}", "--robot", robot_of(script)))
+    # the point-mass HRP-2 has no joints: the joint and collision checks do not apply to it
+    applicable = {n: c for n, c in checks.items() if c["status"] != "skip"}
+    assert len(applicable) == (3 if robot_of(script) == "hrp2-lipm" else 8)
+    failed = {n: c["message"] for n, c in applicable.items() if c["status"] != "pass"}
+    if script.name in JRL_WALKGEN:
+        assert ":zmpsmoothing jrl-walkgen" in script.read_text()
+        assert "jrl-walkgen" in "".join(ln for ln in script.read_text().splitlines()[:20] if ln.startswith("#"))
+        assert set(failed) == {"zmp_support"}, failed
+        # the number: the reference's worst margin, recomputed from the file's own feet
+        value = checks["zmp_support"]["value"]
+        assert value == pytest.approx(_file_reference_margin(planned(f"commands/{script.name}", "--robot",
+                                                                     robot_of(script))), abs=1e-9)
+        assert value < -0.05
+    else:
+        assert not failed, failed
+
+
+def _dump_reference_margin() -> float:
+    """The worst margin [m] of jrl-walkgen's own ZMP reference to its feet's support polygon.
+
+    From its StraightWalking dump (cols 35-36 the reference; 11-13, 23-25 the feet, 20 and 32
+    their yaw [deg]): a foot is down where it has not moved since the previous row; HRP-2's sole is 0.2172 m x 0.138 m,
+    centred on the ankle projection (shared/conformance/jrl-walkgen/README.md).
+    """
+    from scipy.spatial import ConvexHull
+
+    with gzip.open(DATA / "TestKajita2003StraightWalking.datref.gz", "rt") as f:
+        rows = np.loadtxt(f)
+    corners = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]]) * [0.2172 / 2, 0.138 / 2]
+    still = [np.insert(np.all(rows[1:, c:c + 3] == rows[:-1, c:c + 3], axis=1), 0, True) for c in (10, 22)]
+    worst = np.inf
+    for k, row in enumerate(rows):
+        pts = []
+        for col, down in zip((10, 22), still):
+            if down[k]:
+                c, s = np.cos(np.radians(row[col + 9])), np.sin(np.radians(row[col + 9]))
+                pts.append(corners @ np.array([[c, s], [-s, c]]) + row[col:col + 2])
+        worst = min(worst, _signed_distance(ConvexHull(np.vstack(pts)), row[34:36]))
+    return float(worst)
+
+
+def _file_reference_margin(path) -> float:
+    """The worst margin [m] of a plan's /zmp/reference to the polygon of its feet in contact."""
+    from scipy.spatial import ConvexHull
+
+    with h5py.File(path, "r") as f:
+        a = f["footsteps"].attrs
+        corners = np.array([[a["sole_xmin"], a["sole_ymin"]], [a["sole_xmax"], a["sole_ymin"]],
+                            [a["sole_xmax"], a["sole_ymax"]], [a["sole_xmin"], a["sole_ymax"]]])
+        ref = f["zmp/reference"][()]
+        feet = [(f[f"feet/{s}/position"][()], f[f"feet/{s}/yaw"][()], f[f"feet/{s}/contact"][()])
+                for s in ("left", "right")]
+    worst = np.inf
+    for k in range(ref.shape[0]):
+        pts = [corners @ np.array([[np.cos(y[k]), np.sin(y[k])], [-np.sin(y[k]), np.cos(y[k])]]) + p[k, :2]
+               for p, y, c in feet if c[k]]
+        worst = min(worst, _signed_distance(ConvexHull(np.vstack(pts)), ref[k, :2]))
+    return float(worst)
+
+
+def _signed_distance(hull, p: np.ndarray) -> float:
+    """Distance [m] of ``p`` inside the hull's edge; outside, minus its Euclidean distance to the hull."""
+    inside = -np.max(hull.equations[:, :2] @ p + hull.equations[:, 2])
+    if inside >= 0:
+        return float(inside)
+    v = hull.points[hull.vertices]
+    a, b = v, np.roll(v, -1, axis=0)
+    s = np.clip(np.einsum("ij,ij->i", p - a, b - a) / np.einsum("ij,ij->i", b - a, b - a), 0.0, 1.0)
+    return -float(np.min(np.linalg.norm(a + s[:, None] * (b - a) - p, axis=1)))
+
+
+def test_jrl_walkgen_scripts_fail_zmp_support_by_jrl_walkgens_own_number(planned):
+    # hrp2-straightwalking reproduces jrl-walkgen's dump: its failure is the dump's own excursion,
+    # recomputed here from the dump's ZMP reference and feet (HRP-2's sole, 0.2172 m x 0.138 m)
+    value = _checks(planned("commands/hrp2-straightwalking.txt", "--robot", "hrp2-lipm"))["zmp_support"]["value"]
+    # the references agree to 2 mm at worst (test_conformance.py)
+    assert value == pytest.approx(_dump_reference_margin(), abs=2e-3)
+    assert value < -0.05
 
 
 def test_arc_walk_turns_thirty_degrees(planned):

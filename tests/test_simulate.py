@@ -268,6 +268,7 @@ def test_simulate_listing1_walk(tmp_path):
     with h5py.File(walk, "r") as f:
         g = f["simulation"]
         assert not bool(g.attrs["fell"])
-        assert float(g.attrs["final_base_error"]) < 0.05
+        # listing 1 as printed passes every check (tests/test_commands_dir.py): it stands within 1 cm
+        assert float(g.attrs["final_base_error"]) < 0.01
         print(f"listing 1: final base error {float(g.attrs['final_base_error']) * 1e3:.1f} mm, "
               f"max CoP-ZMP {float(g.attrs['max_cop_zmp_distance']) * 1e3:.1f} mm")

@@ -3,7 +3,8 @@
 - forward kinematics of /joints/q puts the sole frames where /feet says;
 - the multibody ZMP of a static pose is the CoM's ground projection;
 - /joints/v and /joints/a are the derivatives of /joints/q;
-- the final multibody ZMP stays inside the support polygon;
+- the final multibody ZMP stays inside the support polygon (listing 1 as printed: at least
+  5 mm inside, tracked no worse than with jrl-walkgen's own smoothing);
 - the second stage at least halves the worst multibody ZMP error of stage 1.
 """
 
@@ -118,6 +119,7 @@ def _load(path):
 
 
 @pytest.mark.parametrize("script, options", [
+    ("commands/talos-listing1.txt", ()),
     ("commands/talos-listing1.txt", ("--set", "doublesupporttime=0.05")),
     ("commands/talos-arc.txt", ()),
 ])
@@ -127,11 +129,27 @@ def test_final_multibody_zmp_stays_inside_the_support_polygon(planned, script, o
     assert m.min() > 0.005, f"the multibody ZMP comes within {m.min() * 1e3:.1f} mm of the support polygon's edge"
 
 
-def test_short_double_support_leaves_the_polygon_only_just_after_liftoff(planned):
+def test_listing1_as_printed_tracks_as_well_as_jrl_walkgens_smoothing(planned):
+    # Listing 1's 20 ms double support with the default ZMP transfer: the multibody ZMP stays
+    # 5 mm inside the polygon (the issue's goal), and the second stage tracks the reference at
+    # least as closely as it tracks jrl-walkgen's own smoothed reference on the same walk (the
+    # reference the pipeline was built and checked for: 7.1 mm at worst).
+    errors = []
+    for options in ((), ("--set", "zmpsmoothing=jrl-walkgen")):
+        walk = _load(planned("commands/talos-listing1.txt", *options))
+        errors.append(np.linalg.norm(walk["zmp/multibody"] - walk["zmp/reference"], axis=1).max())
+        if not options:
+            assert _margins(walk, "zmp/multibody").min() >= 0.005
+            assert _margins(walk, "zmp/reference").min() >= 0.005
+    print(f"stage-2 error max {errors[0] * 1e3:.1f} mm (jrl-walkgen's smoothing: {errors[1] * 1e3:.1f} mm)")
+    assert errors[0] <= min(errors[1], 0.0071)
+
+
+def test_jrl_walkgen_smoothing_leaves_the_polygon_only_just_after_liftoff(planned):
     # jrl-walkgen's smoothed heuristic trails a 20 ms ZMP transfer by about 15 ms:
     # the reference, and so the multibody ZMP, reaches the new support foot up to
     # three samples after the other foot has lifted (docs/differences.md).
-    walk = _load(planned("commands/talos-listing1.txt"))
+    walk = _load(planned("commands/talos-listing1.txt", "--set", "zmpsmoothing=jrl-walkgen"))
     T = walk["time"][0]
     for key in ("zmp/reference", "zmp/multibody"):
         outside = walk["time"][_margins(walk, key) <= 0.0]

@@ -25,8 +25,8 @@ ALL_CHECKS = {"zmp_support", "joint_limits", "joint_velocities", "stance_sliding
 
 @pytest.fixture(scope="module")
 def plan20(planned):
-    """Listing 1 as printed: 20 ms double support."""
-    return planned(SCRIPT)
+    """Listing 1 as printed (20 ms double support) with jrl-walkgen's lagging ZMP smoothing: a failing plan."""
+    return planned(SCRIPT, "--set", "zmpsmoothing=jrl-walkgen")
 
 
 @pytest.fixture(scope="module")

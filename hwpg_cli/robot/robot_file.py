@@ -96,6 +96,8 @@ class RobotSpec:
         zmp_start: where the ZMP chain starts: ``"com"``, the ground projection of the
             initial CoM (no start-up transient), or ``"origin"``, the world origin as in
             jrl-walkgen's tests.
+        zmp_smoothing: the default of ``:zmpsmoothing`` on this robot (``"support"``, or
+            ``"jrl-walkgen"`` on a robot that exists to reproduce jrl-walkgen's output).
         mass: [kg] point-mass robots only.
         com: initial CoM [m], point-mass robots only.
         sole: the support rectangle of each sole in its (centred) sole frame [m].
@@ -121,6 +123,7 @@ class RobotSpec:
     arm_swing: ArmSwingSpec | None = None
     zmp_start: str = "com"
     walk: dict[str, float] = field(default_factory=dict)
+    zmp_smoothing: str = "support"
 
     @property
     def multibody(self) -> bool:
@@ -184,9 +187,12 @@ def parse_robot_spec(text: str, source: str = "<robot>") -> RobotSpec:
     if zmp_start not in ("com", "origin"):
         raise RobotFileError(f"{source}: model.zmp_start = {zmp_start!r} (expected 'com' or 'origin')")
     soles = read_soles(data, source)
+    zmp_smoothing = model.get("zmp_smoothing", "support")
+    if zmp_smoothing not in ("support", "jrl-walkgen"):
+        raise RobotFileError(f"{source}: model.zmp_smoothing = {zmp_smoothing!r} (expected 'support' or 'jrl-walkgen')")
     common: dict[str, Any] = {"name": name, "kind": kind, "source": source, "text": text,
                               "description": data.get("description", ""), "zmp_start": zmp_start,
-                              "walk": _walk(r, data), "soles": soles}
+                              "walk": _walk(r, data), "soles": soles, "zmp_smoothing": zmp_smoothing}
     if kind == "multibody":
         return _multibody(r, data, model, legs_t, soles, common)
     legs: dict[str, LegSpec] = {}

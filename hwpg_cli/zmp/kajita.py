@@ -1,11 +1,13 @@
 """Kajita's ZMP heuristic (jrl-walkgen's ZMPDiscretization).
 
-The ZMP stands at the origin for the initial 2·N_L samples; for each swing it
-moves linearly, during the double support, from its current (smoothed) value
-to the support foot's point of the ZMP chain, and stays there through the
-single support; at the end it moves to the midpoint of the last two supports.
-The whole is smoothed chunk by chunk (:mod:`hwpg_cli.zmp.smoothing`). The yaw
-turns with a cubic during each single support toward the landing foot's yaw.
+The ZMP stands at its start point for the initial 2·N_L samples; for each swing
+it passes, around the double support, to the support foot's point of the ZMP
+chain and stays there through the single support; at the end it moves to the
+midpoint of the last two supports. How it passes is ``:zmpsmoothing``
+(:mod:`hwpg_cli.zmp.transfer`): by default a smooth transfer that stays in the
+support polygon; ``jrl-walkgen``: jrl-walkgen's linear ramp over the double
+support, smoothed chunk by chunk (:mod:`hwpg_cli.zmp.smoothing`). The yaw turns
+with a cubic during each single support toward the landing foot's yaw.
 """
 
 from __future__ import annotations
@@ -13,10 +15,12 @@ from __future__ import annotations
 import numpy as np
 
 from hwpg_cli.language.registry import REGISTRY
+from hwpg_cli.robot.robot_file import SoleSpec
 from hwpg_cli.steps.footsteps import StepPlan
 from hwpg_cli.steps.timeline import Timeline
 from hwpg_cli.zmp.base import ZmpReference, register_zmp_reference
 from hwpg_cli.zmp.smoothing import ChunkSmoother
+from hwpg_cli.zmp.transfer import COMMAND, JRL, MARGIN, SPREAD, add_transfer, spread, zmp_smoothing
 
 
 def cubic_blend(s: np.ndarray) -> np.ndarray:
@@ -42,6 +46,16 @@ def swing_yaw(yaw: np.ndarray, ph, st, period: float, th: float) -> float:
     return float(yaw[ph.end - 1])
 
 
+def walk_yaw(plan: StepPlan, timeline: Timeline) -> np.ndarray:
+    """(N,) yaw of the ZMP frame [rad]: the start's, then each swing's (:func:`swing_yaw`), then held."""
+    yaw = np.empty(timeline.total)
+    yaw[: timeline.start] = th = plan.zmp_start.yaw
+    for st, ph in zip(plan.steps, timeline.swings):
+        th = swing_yaw(yaw, ph, st, timeline.period, th)
+    yaw[timeline.end_move:] = th
+    return yaw
+
+
 def end_standing(sm: ChunkSmoother, timeline: Timeline, yaw: np.ndarray, th: float, mid: np.ndarray) -> None:
     """Push the end phase: a linear move to ``mid`` (the feet's midpoint), then standing there."""
     z0 = sm.last.copy()
@@ -59,11 +73,26 @@ class KajitaZmpReference:
 
     name = "Kajita heuristic"
 
+    def __init__(self, smoothing: str, sole: SoleSpec | None, margin: float, spread: float):
+        """
+        Args:
+            smoothing: ``:zmpsmoothing`` (:mod:`hwpg_cli.zmp.transfer`).
+            sole: the sole rectangle (robot file), None if it has none.
+            margin: ``:zmpmargin`` [m]; spread: the longest reach of a transfer into a single support [s].
+        """
+        self.smoothing = smoothing
+        self.sole = sole
+        self.margin = margin
+        self.spread = spread
+
     @classmethod
     def from_context(cls, ctx) -> KajitaZmpReference:
-        return cls()
+        v = ctx.state.values
+        return cls(zmp_smoothing(ctx.state, ctx.robot.spec), ctx.robot.spec.sole, float(v[MARGIN]), SPREAD)
 
     def generate(self, plan: StepPlan, timeline: Timeline) -> ZmpReference:
+        if self.smoothing != JRL:
+            return ZmpReference(xy=self.transfers(plan, timeline), yaw=walk_yaw(plan, timeline))
         T = timeline.period
         sm = ChunkSmoother(T, timeline.total)
         yaw = np.empty(timeline.total)
@@ -81,6 +110,30 @@ class KajitaZmpReference:
         end_standing(sm, timeline, yaw, th, mid)
         return ZmpReference(xy=sm.out, yaw=yaw)
 
+    def transfers(self, plan: StepPlan, timeline: Timeline) -> np.ndarray:
+        """(N, 2) the ``support`` reference: the support points joined by transfers (:func:`spread`) [m]."""
+        z0 = np.array([plan.zmp_start.x, plan.zmp_start.y])
+        ref = np.repeat(z0[None, :], timeline.total, axis=0)
+        a_max = int(round(self.spread / timeline.period))
+        old, room = None, timeline.start
+        for st, ph in zip(plan.steps, timeline.swings):
+            z1 = np.array([st.zmp_support.x, st.zmp_support.y])
+            a = self.reach(z0, z1, old, st.support, ph.n_ds, min(a_max, room, ph.n_ss // 2))
+            add_transfer(ref, ph.ds - a, ph.n_ds + 2 * a, z1 - z0)
+            z0, old, room = z1, st.support, ph.n_ss // 2
+        last = plan.steps[-1]
+        mid = 0.5 * np.array([last.zmp_support.x + last.zmp_target.x, last.zmp_support.y + last.zmp_target.y])
+        n_move = timeline.end_hold - timeline.end_move
+        a = self.reach(z0, mid, old, None, n_move, min(a_max, room, timeline.total - timeline.end_hold))
+        add_transfer(ref, timeline.end_move - a, n_move + 2 * a, mid - z0)
+        return ref
 
-for _name in ("singlesupporttime", "doublesupporttime"):
+    def reach(self, z0: np.ndarray, z1: np.ndarray, old, new, n_ds: int, a_max: int) -> int:
+        """Samples the transfer from ``z0`` to ``z1`` [m] reaches into each single support (:func:`spread`)."""
+        if self.sole is None:
+            return 1
+        return spread(z0, z1, old, new, self.sole, self.margin, n_ds, a_max)
+
+
+for _name in ("singlesupporttime", "doublesupporttime", COMMAND, MARGIN):
     REGISTRY.handles(_name, KajitaZmpReference.name)

@@ -1,0 +1,92 @@
+"""How the ZMP reference passes from one foot to the other: ``:zmpsmoothing``.
+
+``support`` (the default): the reference joins the support points by smooth
+steps ``10u³ − 15u⁴ + 6u⁵`` (:func:`blend`: zero velocity and acceleration at
+both ends), each spanning its double support and ``a`` samples on either side
+(:func:`spread`). Inside the double support it lies on the segment between two
+points of the two soles, hence in their convex hull; the ``a`` samples it
+reaches into a single support stay ``:zmptransfermargin`` inside the stance
+sole, and ``a`` is the largest (up to :data:`SPREAD`, the reach of jrl-walkgen's
+window) for which they do. ``a = 1`` always fits (the samples next to the
+double support are then the support points themselves): the reference is in
+the support polygon at every sample whatever the length of the double support.
+The spread keeps the transfer as gentle as jrl-walkgen's, so that the second
+stage tracks it as closely: on Talos's listing 1 (20 ms double support) the
+multibody ZMP stays 23 mm inside the polygon, 4.8 mm from the reference.
+
+``jrl-walkgen``: jrl-walkgen's ZMPDiscretization, kept to reproduce its output
+exactly: a linear ramp over the double support, then the sin² window of
+:mod:`hwpg_cli.zmp.smoothing`, which trails the switch by about 15 ms: with a
+short double support (20 ms) the reference is still under the lifted foot for
+a few samples (docs/differences.md).
+
+The default is the robot file's ``model.zmp_smoothing`` (``support``; the
+point-mass ``hrp2-lipm``, which exists to reproduce jrl-walkgen's dumps, says
+``jrl-walkgen``); a script's ``:zmpsmoothing`` overrides it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hwpg_cli.language.registry import Arg, parameter
+
+COMMAND, MARGIN = "zmpsmoothing", "zmptransfermargin"
+#: the longest reach of a ``support`` transfer into a single support [s]: jrl-walkgen's window
+SPREAD = 0.05
+SUPPORT, JRL = "support", "jrl-walkgen"
+
+
+def zmp_smoothing(state, spec) -> str:
+    """``:zmpsmoothing`` as the script set it, else the robot file's default (``model.zmp_smoothing``)."""
+    return str(state.values[COMMAND]) if COMMAND in state.origin else spec.zmp_smoothing
+
+
+parameter(COMMAND, Arg("smoothing", str, choices=(SUPPORT, JRL)), default=(SUPPORT,), handler="Kajita heuristic",
+          help="how the ZMP reference passes to the new support foot: support: a smooth transfer around the "
+               "double support, inside the support polygon at every sample; jrl-walkgen: jrl-walkgen's linear "
+               "ramp and sin² smoothing, which trails a short double support, to reproduce its output exactly "
+               "(default: the robot file's model.zmp_smoothing, support; jrl-walkgen on hrp2-lipm)")
+
+
+def sole_margin(pose, sole, p: np.ndarray) -> float:
+    """Distance [m] of the point ``p`` inside the edge of the sole rectangle at ``pose`` (< 0 outside)."""
+    c, s = np.cos(pose.yaw), np.sin(pose.yaw)
+    dx, dy = p[0] - pose.x, p[1] - pose.y
+    x, y = c * dx + s * dy, -s * dx + c * dy
+    return float(min(x - sole.xmin, sole.xmax - x, y - sole.ymin, sole.ymax - y))
+
+
+def blend(u: np.ndarray) -> np.ndarray:
+    """The transfer's shape on u ∈ [0, 1] (clipped): 10u³ − 15u⁴ + 6u⁵, zero velocity and acceleration at both ends."""
+    u = np.clip(u, 0.0, 1.0)
+    return u**3 * (10.0 + u * (-15.0 + 6.0 * u))
+
+
+def spread(z0: np.ndarray, z1: np.ndarray, old, new, sole, margin: float, n_ds: int, a_max: int) -> int:
+    """How many samples ``a`` the transfer may reach into each neighbouring single support.
+
+    The transfer spans the double support and ``a`` samples on each side; its samples in a
+    single support must stay ``margin`` [m] inside the stance sole (``old`` before, ``new``
+    after; None: both feet are down there, no constraint). ``a = 1`` always fits: the
+    samples just outside the double support are then exactly ``z0`` and ``z1``.
+    """
+    d = z1 - z0
+    for a in range(a_max, 1, -1):
+        s = float(blend(np.array([(a - 1) / (n_ds + 2 * a - 1)]))[0])  # the largest step taken outside
+        if (old is None or sole_margin(old, sole, z0 + s * d) >= margin) and (
+                new is None or sole_margin(new, sole, z1 - s * d) >= margin):
+            return a
+    return 1
+
+
+def add_transfer(ref: np.ndarray, k0: int, n: int, d: np.ndarray) -> None:
+    """Add the step ``d`` [m] to ``ref`` from sample ``k0`` on, blended over ``n`` samples."""
+    u = np.arange(n) / max(n - 1, 1)
+    ref[k0:k0 + n] += blend(u)[:, None] * d
+    ref[k0 + n:] += d
+
+
+parameter(MARGIN, Arg("margin", float, "m", minimum=0.0), default=(0.02,), handler="Kajita heuristic",
+          help="with :zmpsmoothing support, how far inside the stance sole's edge the ZMP reference stays "
+               "where its transfer reaches into a single support (room for the multibody ZMP's tracking error)")
