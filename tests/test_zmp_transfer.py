@@ -62,9 +62,11 @@ def test_default_reference_is_inside_the_support_polygon_for_any_double_support(
     # the transfer happens inside the double support: before it the reference is on the old
     # stance foot's side of the middle, after it on the new one's
     y = d["zmp/reference"][:, 1]
+    def stance_y(k: int) -> float:
+        return d["feet/left/position"][k, 1] if d["feet/left/contact"][k] else d["feet/right/position"][k, 1]
+
     for a, e in ds:
-        old_y = d["feet/left/position"][a - 1, 1] if d["feet/left/contact"][a - 1] else d["feet/right/position"][a - 1, 1]
-        new_y = d["feet/left/position"][e, 1] if d["feet/left/contact"][e] else d["feet/right/position"][e, 1]
+        old_y, new_y = stance_y(a - 1), stance_y(e)
         mid = 0.5 * (old_y + new_y)
         assert (y[a - 1] - mid) * (old_y - mid) > 0 and (y[e] - mid) * (new_y - mid) > 0
 
