@@ -44,6 +44,9 @@ from hwpg_cli.validation.context import CheckContext, inputs_from_datasets  # no
 from hwpg_cli.validation.zmp import support_margins as validation_support_margins  # noqa: E402
 
 TSS, TDS, TDS_LISTING1 = 0.78, 0.05, 0.02
+#: the flat gait is compared with the toe gait's ZMP smoothing (jrl-walkgen's sin² window, which the toe
+#: gait's reference is designed for), so that the comparison measures the toe joint, not the smoothing
+SAME_SMOOTHING = ":zmpsmoothing jrl-walkgen"
 
 
 def walk_script(length: float, algorithm: str, tds: float = TDS, tss: float = TSS, steps: int = 5,
@@ -139,17 +142,20 @@ def main() -> None:
     out: dict = {"tss": TSS, "tds": TDS, "com_height": float(p.robot.com(p.robot.q_ref)[2])}
     print(f"Talos, listing-1 walk (5 steps), CoM height {out['com_height']:.3f} m, Tss {TSS} s")
     rows = []
-    for name, alg, tds in (("flat", "Kajita", TDS), ("flat (Tds 0.02 s, listing 1)", "Kajita", TDS_LISTING1),
-                           ("toe", "KajitaToe", TDS)):
-        lo, hi, reason = p.longest(alg, tol=args.tol, tds=tds)
+    for name, alg, tds, extra in (("flat", "Kajita", TDS, SAME_SMOOTHING),
+                                  ("flat (Tds 0.02 s, listing 1)", "Kajita", TDS_LISTING1, SAME_SMOOTHING),
+                                  ("flat (default ZMP transfer)", "Kajita", TDS, ""), ("toe", "KajitaToe", TDS, "")):
+        lo, hi, reason = p.longest(alg, tol=args.tol, tds=tds, extra=extra)
         rows.append((name, lo, hi, reason))
         out[name] = {"longest": lo, "rejected": hi, "reason": reason, "tds": tds}
         print(f"  {name:<30} longest step {lo:.3f} m (Tds {tds} s); at {hi:.3f} m: {reason}")
     flat, toe = out["flat"]["longest"], out["toe"]["longest"]
     out["ratio"] = toe / flat
     out["ratio_vs_listing1_timing"] = toe / out["flat (Tds 0.02 s, listing 1)"]["longest"]
-    print(f"=> toe / flat = {out['ratio']:.3f} at the same timing "
-          f"({out['ratio_vs_listing1_timing']:.3f} against the flat gait at listing 1's Tds)")
+    out["ratio_vs_default_transfer"] = toe / out["flat (default ZMP transfer)"]["longest"]
+    print(f"=> toe / flat = {out['ratio']:.3f} at the same timing and ZMP smoothing "
+          f"({out['ratio_vs_listing1_timing']:.3f} against the flat gait at listing 1's Tds, "
+          f"{out['ratio_vs_default_transfer']:.3f} against the flat gait's default ZMP transfer)")
     if args.scan:
         for alg in ("Kajita", "KajitaToe"):
             ok = [not isinstance(p.plan(L, alg), str) for L in np.arange(0.30, 0.605, 0.01)]

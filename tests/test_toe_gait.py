@@ -50,14 +50,15 @@ def toe_walk(planner):
 
 def test_toe_gait_plans_steps_at_least_1_2_times_the_flat_gaits_longest(planner):
     # a coarse bisection of the flat gait's longest step: ``hi`` is a length it cannot plan
+    # (both with the sin² ZMP smoothing the toe gait's reference is built for: the toe joint is compared)
     lo, hi = 0.30, 0.60
     for _ in range(5):
         mid = 0.5 * (lo + hi)
-        if isinstance(planner.plan(mid, "Kajita"), str):
+        if isinstance(planner.plan(mid, "Kajita", extra=BENCH.SAME_SMOOTHING), str):
             hi = mid
         else:
             lo = mid
-    reason = planner.plan(hi, "Kajita")
+    reason = planner.plan(hi, "Kajita", extra=BENCH.SAME_SMOOTHING)
     assert isinstance(reason, str) and "out of reach" in reason
     assert 0.40 < hi < 0.44
     # the toe gait plans 1.2 times a step that the flat gait cannot
