@@ -164,7 +164,7 @@ def main() -> None:
     print("\nknee-angle range over the walk (max - min) [rad], flat vs toe, same step length:")
     out["knees"] = {}
     for L in (0.2, 0.3, 0.4, round(np.floor(flat * 100) / 100, 2)):
-        rf, rt = p.plan(L, "Kajita"), p.plan(L, "KajitaToe")
+        rf, rt = p.plan(L, "Kajita", extra=SAME_SMOOTHING), p.plan(L, "KajitaToe")
         kf, kt = knee_ranges(rf), knee_ranges(rt)
         out["knees"][f"{L:.2f}"] = {"flat": kf, "toe": kt}
         print(f"  L = {L:.2f} m: flat left {kf['left']:.3f} right {kf['right']:.3f}; "

@@ -73,7 +73,7 @@ def test_toe_gait_plans_steps_at_least_1_2_times_the_flat_gaits_longest(planner)
 
 def test_knee_angles_vary_less_with_the_toe_gait(planner):
     for L in (0.3, 0.4):
-        flat = BENCH.knee_ranges(planner.plan(L, "Kajita"))
+        flat = BENCH.knee_ranges(planner.plan(L, "Kajita", extra=BENCH.SAME_SMOOTHING))
         toe = BENCH.knee_ranges(planner.plan(L, "KajitaToe"))
         for side in ("left", "right"):
             assert toe[side] < flat[side] - 0.05, (L, side, flat, toe)
