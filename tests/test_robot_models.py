@@ -159,3 +159,54 @@ def test_soles_of_different_shapes_are_refused():
     text = ASYMMETRIC.replace("ymin = -0.029\nymax = 0.021", "ymin = -0.045\nymax = 0.021")
     with pytest.raises(RobotFileError, match="differ by 8.0 mm"):
         parse_robot_spec(text, "asym.toml")
+
+
+def _hwpg(*args, cwd):
+    return subprocess.run([sys.executable, "-m", "hwpg_cli", *map(str, args)], cwd=cwd, capture_output=True,
+                          text=True, timeout=300)
+
+
+def test_robot_init_reads_the_urdf_and_says_what_it_could_not_decide(tmp_path):
+    """``hwpg robot init`` on a G1 copied out of example-robot-data: the feet from its contact spheres."""
+    import xml.etree.ElementTree as ET
+
+    urdf = copied_g1(tmp_path)
+    out = tmp_path / "robots" / "mine.toml"
+    out.parent.mkdir()
+    p = _hwpg("robot", "init", urdf, "-o", out, cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+    assert "not decided: no arm swing" in p.stdout and "not decided: no SRDF" in p.stdout
+    spec = load_robot_spec(str(out))
+    assert spec.urdf == "../my_g1/urdf/g1.urdf"
+    # the truth: the four contact spheres of the left foot in the URDF
+    link = next(lk for lk in ET.parse(urdf).getroot().iter("link") if lk.get("name") == "left_ankle_roll_link")
+    spheres = [(np.array([float(v) for v in c.find("origin").get("xyz").split()]),
+                float(c.find("geometry/sphere").get("radius"))) for c in link.findall("collision")]
+    bottom = min(c[2] - r for c, r in spheres)
+    assert spec.legs["left"].sole_frame == "left_ankle_roll_link"
+    assert spec.legs["left"].sole_offset[2] == pytest.approx(bottom, abs=1e-4)
+    xs, ys = [c[0] for c, _ in spheres], [c[1] for c, _ in spheres]
+    assert (spec.soles["left"].xmin, spec.soles["left"].xmax) == pytest.approx((min(xs), max(xs)), abs=1e-4)
+    assert (spec.soles["left"].ymin, spec.soles["left"].ymax) == pytest.approx((min(ys), max(ys)), abs=1e-4)
+    # a reference pose with bent knees, the soles flat on the ground
+    robot = load_robot(spec)
+    for side in ("left", "right"):
+        assert robot.q_ref[robot.legs[side].q_idx[3]] > 0.3
+    for sole in robot.sole_placements(robot.q_ref):
+        np.testing.assert_allclose(sole.rotation, np.eye(3), atol=1e-8)
+        assert sole.translation[2] == pytest.approx(0.0, abs=1e-9)
+    # and it plans the walk for any robot
+    walk = tmp_path / "walk.h5"
+    p = _hwpg("plan", ROOT / "commands" / "walk-forward.txt", "--robot", out, "-o", walk, "--no-validate",
+              cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+
+
+def test_robot_init_refuses_a_robot_without_legs(tmp_path):
+    urdf = example_robot_data_dir() / "ur_description" / "urdf" / "ur5_robot.urdf"
+    if not urdf.is_file():
+        pytest.skip("no UR5 in this example-robot-data")
+    out = tmp_path / "ur5.toml"
+    p = _hwpg("robot", "init", urdf, "-o", out, cwd=tmp_path)
+    assert p.returncode == 2 and not out.exists()
+    assert len(p.stderr.strip().splitlines()) == 1 and "Traceback" not in p.stderr

@@ -32,6 +32,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "validate": ("hwpg_cli.cli.validate:validate", "Check a trajectory file: ZMP, limits, feet, reach, collisions."),
     "export": ("hwpg_cli.cli.export:export", "Export a trajectory file for robot controllers (hrpsys, CSV)."),
     "view": ("hwpg_cli.cli.view:view", "Write an HTML page that plays a trajectory file in 3D (offline)."),
+    "robot": ("hwpg_cli.cli.robot:robot", "Write a robot file for a URDF (hwpg robot init URDF -o robot.toml)."),
 }
 
 EXIT_CODES_EPILOG = (

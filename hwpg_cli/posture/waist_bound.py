@@ -122,7 +122,7 @@ class WaistBoundRealization:
                     length = self.legs[side].thigh + self.legs[side].shank
                     raise PlanRejected(
                         f"the {side} foot is out of reach at t = {time[k]:.3f} s: hip–ankle distance "
-                        f"{res_reach[k] * length:.4f} m, {res_reach[k] * 100:.1f} % of the leg length {length:.4f} m "
+                        f"{res_reach[k] * length:.5f} m, {res_reach[k] * 100:.2f} % of the leg length {length:.5f} m "
                         "(lower :comheight, shorten the steps, or check the step sequence)")
             q[:, self.robot.legs[side].q_idx] = res_q
             reach[:, i] = res_reach
