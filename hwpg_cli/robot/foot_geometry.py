@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -43,9 +44,7 @@ def geometry_points(geom_object) -> np.ndarray:
     name = type(g).__name__
     local: np.ndarray
     if hasattr(g, "buildConvexRepresentation") or name.startswith("BVH"):
-        local = np.asarray(g.vertices(), dtype=float) if hasattr(g, "vertices") else np.zeros((0, 3))
-        if local.size == 0 and hasattr(g, "num_vertices"):
-            local = np.array([np.asarray(g.vertices(i)) for i in range(g.num_vertices)])
+        local = np.asarray(g.vertices(), dtype=float).reshape(-1, 3)
     elif name == "Sphere":
         r = float(g.radius)
         local = np.array([[0, 0, -r], [r, 0, 0], [-r, 0, 0], [0, r, 0], [0, -r, 0], [0, 0, r]], dtype=float)
@@ -53,10 +52,10 @@ def geometry_points(geom_object) -> np.ndarray:
         h = np.asarray(g.halfSide, dtype=float)
         local = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * h
     elif name == "Cylinder":
-        r, h = float(g.radius), float(g.halfLength)
+        r, half = float(g.radius), float(g.halfLength)
         a = np.linspace(0, 2 * np.pi, 16, endpoint=False)
         ring = np.column_stack([r * np.cos(a), r * np.sin(a), np.zeros_like(a)])
-        local = np.vstack([ring + [0, 0, -h], ring + [0, 0, h]])
+        local = np.vstack([ring + [0, 0, -half], ring + [0, 0, half]])
     else:
         local = np.zeros((0, 3))
     M = geom_object.placement
@@ -111,12 +110,12 @@ def sole_of(model, gm, foot_joint: int, side: str) -> tuple[str, tuple[float, fl
     soles = [f for f in frames if "sole" in f.name.lower() and f.type == pin.FrameType.BODY]
     bodies = [f for f in frames if f.type == pin.FrameType.BODY]
     frame = (soles or bodies or frames)[0]
-    pts = [geometry_points(g) for g in gm.geometryObjects if g.parentJoint == foot_joint]
-    pts = np.vstack([p for p in pts if p.size]) if pts else np.zeros((0, 3))
-    if pts.size == 0:
+    found = [geometry_points(g) for g in gm.geometryObjects if g.parentJoint == foot_joint]
+    found = [p for p in found if p.size]
+    if not found:
         raise LookupError(f"the {side} foot ({model.names[foot_joint]}) has no collision geometry")
     M = frame.placement
-    local = (pts - M.translation) @ M.rotation  # points in the frame
+    local = (np.vstack(found) - M.translation) @ M.rotation  # points in the frame
     zmin = float(local[:, 2].min())
     low = local[local[:, 2] <= zmin + SOLE_BAND]
     rect = (float(low[:, 0].min()), float(low[:, 0].max()), float(low[:, 1].min()), float(low[:, 1].max()))
@@ -124,7 +123,7 @@ def sole_of(model, gm, foot_joint: int, side: str) -> tuple[str, tuple[float, fl
     return frame.name, offset, rect
 
 
-def feet_of(urdf: Path, package_dirs: list[str]) -> tuple[object, dict[str, Foot], list[str]]:
+def feet_of(urdf: Path, package_dirs: list[str]) -> tuple[Any, dict[str, Foot], list[str]]:
     """(pinocchio model, side → Foot, what could not be decided)."""
     import pinocchio as pin
 

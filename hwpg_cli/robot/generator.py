@@ -15,6 +15,7 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -36,7 +37,7 @@ class GeneratedRobot:
     notes: tuple[str, ...]
 
 
-def _bent_pose(model, feet: dict[str, Foot]) -> tuple[np.ndarray, dict[str, np.ndarray], float]:
+def _bent_pose(model: Any, feet: dict[str, Foot]) -> tuple[np.ndarray, dict[str, np.ndarray], float]:
     """A configuration with both soles flat under the hips, knees bent; also the legs' length [m]."""
     import pinocchio as pin
 
@@ -80,7 +81,7 @@ def generate(urdf: Path, written_as: str, name: str) -> GeneratedRobot:
     notes = list(notes)
     if set(feet) != {"left", "right"} or any(len(f.joints) != 6 for f in feet.values()):
         raise RobotFileError(f"{urdf}: cannot write a robot file: " + "; ".join(notes or ["legs not found"]))
-    q, legs, length = _bent_pose(model, feet)
+    q, _, length = _bent_pose(model, feet)
     data = model.createData()
     pin.framesForwardKinematics(model, data, q)
     soles = [data.oMf[model.getFrameId(feet[s].frame)].act(np.array(feet[s].offset)) for s in ("left", "right")]
