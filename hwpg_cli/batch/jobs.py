@@ -127,3 +127,22 @@ def failed_result(job: Job, exc: BaseException, duration: float = 0.0, worker: s
         first = str(exc).splitlines()[0] if str(exc) else ""
         msg, code = f"hwpg: internal error: {type(exc).__name__}: {first}", EXIT_RUNTIME
     return JobResult(job.script, job.output, job.label, code, VERDICTS[code], duration, 0, msg, worker=worker)
+
+
+def simulation_jobs(inputs: Iterable[Path], outdir: Path | None) -> list[Job]:
+    """One replay job per trajectory file (a folder stands for its ``*.h5``); output in place or in ``outdir``."""
+    files: list[Path] = []
+    for path in inputs:
+        if path.is_dir():
+            found = sorted(p for p in path.glob("*.h5") if not p.name.startswith("."))
+            if not found:
+                raise OptionError(f"{path}: no .h5 file in this folder (expected trajectory files)")
+            files += found
+        else:
+            files.append(path)
+    jobs = [Job(str(p), str(outdir / p.name if outdir is not None else p)) for p in files]
+    outs = [j.output for j in jobs]
+    if len(set(outs)) != len(outs):
+        raise OptionError("two jobs would write the same file (the same file twice, or the same name in two "
+                          "folders with -o): simulate them into separate folders")
+    return jobs

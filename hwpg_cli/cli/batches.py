@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -44,8 +45,18 @@ def check_batch_options(fail_fast: bool, keep_going: bool, summary_path: Path | 
         check_output_path(summary_path)
 
 
-def run_jobs(job_list: list[Any], work: Any, jobs: int | None, scheduler: str | None, fail_fast: bool,
-             summary_path: Path | None, quiet: bool) -> None:
+@dataclass(frozen=True)
+class BatchRun:
+    """How to run a batch: where (``jobs`` local processes or a ``scheduler``), when to stop, what to print."""
+
+    jobs: int | None = None
+    scheduler: str | None = None
+    fail_fast: bool = False
+    summary_path: Path | None = None
+    quiet: bool = False
+
+
+def run_jobs(job_list: list[Any], work: Any, run: BatchRun) -> None:
     """Run a batch: a line per job as it ends, a progress line on a terminal, the table, the summary file.
 
     Raises:
@@ -55,7 +66,8 @@ def run_jobs(job_list: list[Any], work: Any, jobs: int | None, scheduler: str | 
     from hwpg_cli.batch.progress import BatchProgress
     from hwpg_cli.io.atomic import atomic_output
 
-    engine = make_engine(scheduler, jobs or os.cpu_count() or 1, len(job_list))
+    quiet, summary_path = run.quiet, run.summary_path
+    engine = make_engine(run.scheduler, run.jobs or os.cpu_count() or 1, len(job_list))
 
     def done(r: Any) -> None:
         if r.exit_code:
@@ -64,7 +76,7 @@ def run_jobs(job_list: list[Any], work: Any, jobs: int | None, scheduler: str | 
             click.echo("\n".join((r.message, *r.details)))
 
     progress = BatchProgress.for_terminal(len(job_list), work.noun, quiet)
-    results = run_batch(job_list, work, engine, fail_fast, done, progress)
+    results = run_batch(job_list, work, engine, run.fail_fast, done, progress)
     if not quiet:
         click.echo(summary_table(results))
     if summary_path is not None:

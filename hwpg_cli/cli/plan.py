@@ -7,7 +7,7 @@ from pathlib import Path
 
 import click
 
-from hwpg_cli.cli.batches import batch_options, check_batch_options, run_jobs
+from hwpg_cli.cli.batches import BatchRun, batch_options, check_batch_options, run_jobs
 from hwpg_cli.errors import OptionError
 from hwpg_cli.planning import PlanOptions, plan_one
 
@@ -90,4 +90,4 @@ def plan(scripts: tuple[Path, ...], output: str | None, robot: str, overrides: t
         from hwpg_cli.simulate.replay import ReplayOptions
 
         work = SweepWork(plan_work, ReplayOptions())
-    run_jobs(job_list, work, jobs, scheduler, fail_fast, summary_path, quiet)
+    run_jobs(job_list, work, BatchRun(jobs, scheduler, fail_fast, summary_path, quiet))

@@ -3,11 +3,17 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import click
 
+from hwpg_cli.cli.batches import BatchRun, batch_options, check_batch_options, run_jobs
+from hwpg_cli.errors import OptionError
 from hwpg_cli.simulate.frames import parse_size
 from hwpg_cli.simulate.replay import FEET_MODELS, ReplayOptions
+
+if TYPE_CHECKING:
+    from hwpg_cli.simulate.run import Pictures
 
 EPILOG = (
     "\b\nExit codes: 0 the robot stood, 3 it fell (the /simulation group is written\n"
@@ -19,10 +25,10 @@ EPILOG = (
 
 
 @click.command("simulate", epilog=EPILOG, context_settings={"help_option_names": ["-h", "--help"]})
-@click.argument("trajectory", type=click.Path(path_type=Path))
-@click.option("-o", "--output", type=click.Path(path_type=Path, dir_okay=False),
+@click.argument("trajectories", nargs=-1, required=True, type=click.Path(path_type=Path))
+@click.option("-o", "--output", type=click.Path(path_type=Path),
               help="Write a copy of TRAJECTORY with the /simulation group here (default: add the group to "
-                   "TRAJECTORY itself, atomically).")
+                   "TRAJECTORY itself, atomically); with several files, an existing folder for the copies.")
 @click.option("--gui", is_flag=True, help="Open the pybullet window (paced to real time).")
 @click.option("--frames", "frames_dir", type=click.Path(path_type=Path, file_okay=False),
               help="Render frames headless (TinyRenderer) into this folder as frame_00000.png ...")
@@ -41,11 +47,13 @@ EPILOG = (
               help="Iterations of bullet's constraint solver per step.")
 @click.option("--feet", type=click.Choice(FEET_MODELS), default="box", show_default=True,
               help="Foot collision model: the robot file's sole rectangle (box) or the URDF's meshes.")
+@batch_options
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing but errors (the exit code carries the verdict).")
-def simulate(trajectory: Path, output: Path | None, gui: bool, frames_dir: Path | None, gif: Path | None,
-             every: int | None, size: str, settle: float, friction: float, dt: float, kp: float, kd: float,
-             solver_iterations: int, feet: str, quiet: bool) -> None:
-    """Replay TRAJECTORY (written by 'hwpg plan') in pybullet and say whether the robot stands.
+def simulate(trajectories: tuple[Path, ...], output: Path | None, gui: bool, frames_dir: Path | None,
+             gif: Path | None, every: int | None, size: str, settle: float, friction: float, dt: float, kp: float,
+             kd: float, solver_iterations: int, feet: str, jobs: int | None, fail_fast: bool, keep_going: bool,
+             summary_path: Path | None, scheduler: str | None, quiet: bool) -> None:
+    """Replay each TRAJECTORY (written by 'hwpg plan'; a folder: its .h5 files) in pybullet: does the robot stand?
 
     The robot (URDF from example-robot-data, named by the robot file stored in
     the trajectory) is placed at the first configuration with its soles on the
@@ -58,4 +66,31 @@ def simulate(trajectory: Path, output: Path | None, gui: bool, frames_dir: Path 
     options = ReplayOptions(dt=dt, friction=friction, settle=settle, kp=kp, kd=kd,
                             solver_iterations=solver_iterations, feet=feet, gui=gui)
     pictures = Pictures(frames_dir=frames_dir, gif=gif, every=every, size=parse_size(size))
-    simulate_file(trajectory, output, options, pictures, quiet=quiet, echo=click.echo)
+    check_batch_options(fail_fast, keep_going, summary_path)
+    single = len(trajectories) == 1 and not trajectories[0].is_dir()
+    if single and summary_path is None and scheduler is None:
+        simulate_file(trajectories[0], output, options, pictures, quiet=quiet, echo=click.echo)
+        return
+    simulate_batch(trajectories, output, options, pictures, single,
+                   BatchRun(jobs, scheduler, fail_fast, summary_path, quiet))
+
+
+def simulate_batch(trajectories: tuple[Path, ...], output: Path | None, options: ReplayOptions, pictures: Pictures,
+                   single: bool, run: BatchRun) -> None:
+    """Several files (or a summary, or a cluster): one replay job each, headless, into -o's folder or in place."""
+    from hwpg_cli.batch.jobs import Job, simulation_jobs
+    from hwpg_cli.batch.work import SimulateWork
+    from hwpg_cli.io.atomic import check_output_path
+
+    if options.gui or pictures.wanted:
+        raise OptionError("--gui, --frames and --gif replay one file: drop them for a batch (or --summary, "
+                          "--scheduler)")
+    if single and output is not None and not output.is_dir():
+        job_list = [Job(str(trajectories[0]), str(output))]
+    else:
+        if output is not None and not output.is_dir():
+            raise OptionError(f"-o {output}: no such folder (expected an existing folder for several files)")
+        job_list = simulation_jobs(trajectories, output)
+    for job in job_list:
+        check_output_path(Path(job.output))
+    run_jobs(job_list, SimulateWork(options), run)

@@ -1,0 +1,273 @@
+"""Batches on a real Dask cluster: a ``dask scheduler`` and two ``dask worker`` processes on 127.0.0.1.
+
+Checked against local runs of the same batches: the summary rows and the files'
+datasets (bit for bit), a worker killed midway, Ctrl-C on the client, an
+unreachable scheduler, the robot built once per worker. Behind the ``dask``
+marker (CI runs it; ``-m 'not dask'`` skips it).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+
+pytestmark = pytest.mark.dask
+
+distributed = pytest.importorskip("distributed")
+
+GOOD = ":stepseq 0.0 -0.085 0.0 0.2 0.17 0.0 0.0 -0.17 0.0\n"
+FAR = ":stepseq 0.0 -0.085 0.0 0.6 0.17 0.0 0.0 -0.17 0.0\n"   # unreachable: exit 3
+TYPO = ":stepheigth 0.05\n" + GOOD                              # bad input: exit 2
+ONE_STEP = ":stepseq 0.0 -0.085 0.0 0.2 0.17 0.0\n"                # the shortest walk to replay
+#: attributes that say when or how fast, and HDF5's dimension-scale references (addresses in the file)
+CLOCK = {"created", "wall_time", "DIMENSION_LIST", "REFERENCE_LIST"}
+
+
+def dask_cli() -> str:
+    exe = Path(sys.executable).with_name("dask")
+    return str(exe) if exe.exists() else (shutil.which("dask") or "dask")
+
+
+def worker_env() -> dict[str, str]:
+    # as `hwpg` sets it for itself (cli/main.py): one BLAS thread, the same sums in the same order
+    return {**os.environ, "OPENBLAS_NUM_THREADS": "1"}
+
+
+def hwpg(*args, cwd: Path, env: dict | None = None, **kw) -> subprocess.Popen:
+    env = {k: v for k, v in (env or os.environ).items() if k not in ("HWPG_DEBUG", "HWPG_SCHEDULER")}
+    return subprocess.Popen([sys.executable, "-m", "hwpg_cli", *map(str, args)], cwd=cwd, env=env, text=True,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, **kw)
+
+
+def finish(proc: subprocess.Popen, timeout: float = 240) -> tuple[int, str, str]:
+    out, err = proc.communicate(timeout=timeout)
+    return proc.returncode, out, err
+
+
+class Cluster:
+    """A scheduler and named workers, each its own process; :meth:`stop` ends every one of them."""
+
+    def __init__(self, folder: Path):
+        self.folder = folder
+        self.file = folder / "scheduler.json"
+        self.procs: dict[str, subprocess.Popen] = {}
+        self.procs["scheduler"] = subprocess.Popen(
+            [dask_cli(), "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+             "--scheduler-file", str(self.file)], cwd=folder, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        self.address = self._wait_address()
+
+    def _wait_address(self) -> str:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            if self.file.exists():
+                try:
+                    return json.loads(self.file.read_text())["address"]
+                except (json.JSONDecodeError, KeyError):
+                    pass
+            time.sleep(0.1)
+        raise RuntimeError("dask scheduler did not start")
+
+    def add_worker(self, name: str) -> None:
+        # no nanny: the process we kill is the worker itself (a nanny would restart it)
+        workdir = self.folder / name
+        workdir.mkdir(exist_ok=True)
+        self.procs[name] = subprocess.Popen(
+            [dask_cli(), "worker", self.address, "--name", name, "--nthreads", "1", "--no-nanny",
+             "--host", "127.0.0.1", "--no-dashboard", "--local-directory", str(workdir)],
+            cwd=workdir, env=worker_env(), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+    def client(self):
+        return distributed.Client(self.address, timeout=30, set_as_default=False)
+
+    def wait_workers(self, n: int) -> None:
+        with self.client() as c:
+            c.wait_for_workers(n, timeout=120)
+
+    def kill(self, name: str) -> None:
+        self.procs[name].send_signal(signal.SIGKILL)
+        self.procs[name].wait(timeout=30)
+
+    def stop(self) -> None:
+        for proc in reversed(list(self.procs.values())):
+            if proc.poll() is None:
+                proc.terminate()
+        for proc in self.procs.values():
+            try:
+                proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait(timeout=20)
+
+
+@pytest.fixture(scope="module")
+def cluster(tmp_path_factory):
+    c = Cluster(tmp_path_factory.mktemp("cluster"))
+    try:
+        c.add_worker("w1")
+        c.add_worker("w2")
+        c.wait_workers(2)
+        yield c
+    finally:
+        c.stop()
+
+
+@pytest.fixture
+def client_dir(tmp_path):
+    """The client's folder: its scripts (relative names; the workers run elsewhere) and output folders."""
+    for name, text in (("a", GOOD), ("b", GOOD.replace("0.2 0.17", "0.15 0.17")), ("far", FAR), ("typo", TYPO),
+                       ("one", ONE_STEP)):
+        (tmp_path / f"{name}.txt").write_text(text)
+    for sub in ("local", "cluster"):
+        (tmp_path / sub).mkdir()
+    return tmp_path
+
+
+def datasets(path: Path) -> tuple[dict, dict]:
+    """Every dataset and every attribute (of the root and the groups) but the clock's."""
+    data, attrs = {}, {}
+
+    def visit(name, obj):
+        if isinstance(obj, h5py.Dataset):
+            data[name] = obj[()]
+        attrs.update({f"{name}@{k}": v for k, v in obj.attrs.items() if k not in CLOCK})
+
+    with h5py.File(path) as f:
+        f.visititems(visit)
+        attrs.update({k: v for k, v in f.attrs.items() if k not in CLOCK})
+    return data, attrs
+
+
+def same(a, b) -> bool:
+    a, b = np.asarray(a), np.asarray(b)
+    if a.dtype.kind == "O" or b.dtype.kind == "O":
+        return a.shape == b.shape and all(x == y for x, y in zip(a.ravel(), b.ravel()))
+    return np.array_equal(a, b, equal_nan=a.dtype.kind == "f" and b.dtype.kind == "f")
+
+
+def assert_same_files(local: Path, cluster: Path) -> None:
+    names = sorted(p.name for p in local.glob("*.h5"))
+    assert names == sorted(p.name for p in cluster.glob("*.h5"))
+    assert not list(cluster.glob(".hwpg-tmp*")), "a temporary file was left behind"
+    for name in names:
+        (a, a_attrs), (b, b_attrs) = datasets(local / name), datasets(cluster / name)
+        assert a.keys() == b.keys() and a_attrs.keys() == b_attrs.keys(), name
+        assert [k for k in a if not same(a[k], b[k])] == [], name  # bit for bit
+        assert [k for k in a_attrs if not same(a_attrs[k], b_attrs[k])] == [], name
+
+
+#: summary fields that must not depend on where a job ran (message: its timings do; checked for failures)
+STABLE = ("script", "label", "exit_code", "verdict", "samples", "validation", "simulation")
+
+
+def assert_same_rows(local: Path, cluster: Path) -> list[dict]:
+    a, b = json.loads(local.read_text()), json.loads(cluster.read_text())
+    assert [{k: r[k] for k in STABLE} for r in a] == [{k: r[k] for k in STABLE} for r in b]
+    assert [Path(r["output"]).name for r in a] == [Path(r["output"]).name for r in b]
+    assert [r["message"] for r in a if r["exit_code"]] == [r["message"] for r in b if r["exit_code"]]
+    return b
+
+
+def test_an_unreachable_scheduler_is_one_line_and_exit_2(client_dir):
+    import socket
+
+    with socket.socket() as s:  # a port nobody listens on
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    env = {**os.environ, "HWPG_SCHEDULER": f"tcp://127.0.0.1:{port}"}  # the environment variable works too
+    proc = subprocess.Popen([sys.executable, "-m", "hwpg_cli", "plan", "a.txt", "b.txt", "-o", "cluster/"],
+                            cwd=client_dir, env=env, text=True,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    code, out, err = finish(proc, 60)
+    assert code == 2, err
+    assert err.splitlines() == [f"hwpg: error: --scheduler tcp://127.0.0.1:{port}: cannot reach the Dask "
+                                f"scheduler ({err.split('(', 1)[1].split(')')[0]})"]
+    assert out == "" and list((client_dir / "cluster").iterdir()) == []
+
+
+def test_a_local_batch_does_not_import_dask(client_dir):
+    code = ("import sys\nfrom hwpg_cli.cli.main import cli\n"
+            "try:\n    cli.main(['plan', 'a.txt', 'typo.txt', '-o', 'local/', '-j', '1', '-q'],\n"
+            "             standalone_mode=False)\n"
+            "except Exception as exc:\n    print(type(exc).__name__)\n"
+            "print(sorted(m for m in ('dask', 'distributed') if m in sys.modules))\n")
+    r = subprocess.run([sys.executable, "-c", code], cwd=client_dir, capture_output=True, text=True, timeout=120)
+    assert r.stdout.splitlines()[-2:] == ["BatchFailed", "[]"], r.stdout + r.stderr
+
+
+def test_plan_and_simulate_sweep_on_the_cluster_is_the_local_one(cluster, client_dir):
+    sweep = ("one.txt", "--sweep", "stepheight=0.03,0.06", "--sweep", "singlesupporttime=0.7,0.8", "--simulate")
+    local = hwpg("plan", *sweep, "-o", "local/", "-j", "2", "-q", "--summary", "local/s.json", cwd=client_dir)
+    remote = hwpg("plan", *sweep, "-o", "cluster/", "--scheduler", cluster.address, "--summary", "cluster/s.json",
+                  cwd=client_dir)
+    (lc, _, lerr), (rc, rout, rerr) = finish(local), finish(remote)
+    assert lc == rc == 0, lerr + rerr
+    rows = assert_same_rows(client_dir / "local/s.json", client_dir / "cluster/s.json")
+    assert len(rows) == 4 and {r["simulation"] for r in rows} == {"stood"}
+    assert all(r["validation"] for r in rows)  # the plan's verdict is in each row too
+    assert "simulation" in rout and "validation" in rout  # the table's columns
+    assert rerr == "", "nothing on stderr when all stood and stderr is piped (no progress line)"
+    assert_same_files(client_dir / "local", client_dir / "cluster")
+    with h5py.File(client_dir / "cluster" / "one_stepheight=0.06_singlesupporttime=0.8.h5") as f:
+        assert "simulation" in f and "validation" in f
+
+
+def test_ctrl_c_cancels_the_remaining_jobs_and_leaves_no_file(cluster, client_dir):
+    proc = hwpg("plan", "one.txt", "--sweep", "stepheight=0.02:0.09:0.01", "--simulate", "-o", "cluster/",
+                "--scheduler", cluster.address, "--summary", "cluster/s.json", cwd=client_dir)
+    with cluster.client() as c:
+        deadline = time.monotonic() + 60
+        while not any(c.processing().values()) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        time.sleep(1.0)  # replays under way on both workers
+        proc.send_signal(signal.SIGINT)
+        code, _, err = finish(proc, 60)
+        assert code == 130, err
+        assert err.strip().splitlines()[-1].startswith("hwpg: interrupted")
+        left = sorted(p.name for p in (client_dir / "cluster").iterdir())
+        assert "s.json" not in left and not [n for n in left if n.startswith(".hwpg-tmp")]
+        for name in left:  # a job that ended before Ctrl-C is a complete file
+            with h5py.File(client_dir / "cluster" / name) as f:
+                assert "simulation" in f
+        deadline = time.monotonic() + 60  # the scheduler forgets every job (a running replay ends on its own)
+        while c.run_on_scheduler(lambda dask_scheduler: len(dask_scheduler.tasks)) and time.monotonic() < deadline:
+            time.sleep(0.2)
+        assert c.run_on_scheduler(lambda dask_scheduler: len(dask_scheduler.tasks)) == 0
+
+
+def test_a_killed_worker_loses_nothing_and_the_sweep_is_the_local_one(cluster, client_dir):
+    from hwpg_cli.batch.work import robot_loads
+
+    batch = ("a.txt", "b.txt", "far.txt", "typo.txt", "--sweep", "stepheight=0.03:0.08:0.01")  # 4 x 6 = 24 jobs
+    local = hwpg("plan", *batch, "-o", "local/", "-j", "2", "-q", "--summary", "local/s.json", cwd=client_dir)
+    lc, _, lerr = finish(local)
+    assert lc == 2, lerr  # bad input (typo) outranks the rejections (far)
+    remote = hwpg("plan", *batch, "-o", "cluster/", "--scheduler", cluster.address, "-q",
+                  "--summary", "cluster/s.json", cwd=client_dir)
+    deadline = time.monotonic() + 120
+    while not list((client_dir / "cluster").glob("*.h5")) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    cluster.kill("w1")
+    written_before_kill = len(list((client_dir / "cluster").glob("*.h5")))
+    rc, _, rerr = finish(remote)
+    assert 0 < written_before_kill < 12, "the worker was killed midway"
+    assert rc == 2, rerr
+    rows = assert_same_rows(client_dir / "local/s.json", client_dir / "cluster/s.json")
+    assert len(rows) == 24 and sum(r["exit_code"] == 0 for r in rows) == 12
+    assert {r["verdict"] for r in rows} == {"ok", "rejected", "bad input"}  # failures are rows
+    assert len({r["worker"] for r in rows if r["exit_code"] == 0}) == 2, "both workers planned"
+    assert rerr.strip().splitlines()[-1] == "hwpg: error: 12 of 24 plans failed"
+    assert "\r" not in rerr and "Traceback" not in rerr
+    assert_same_files(client_dir / "local", client_dir / "cluster")
+    with cluster.client() as c:
+        loads = c.run(robot_loads)  # the surviving worker planned most jobs and built Talos once
+    assert list(loads.values()) == [{"talos": 1}]
