@@ -128,5 +128,5 @@ def test_plans_are_deterministic_across_runs_and_job_counts(scripts, tmp_path):
             assert attrs.keys() == ref_attrs.keys()
             assert all(np.array_equal(attrs[k], ref_attrs[k]) for k in attrs)
             assert other.keys() == ref.keys()
-            for k in ref:
-                assert np.array_equal(ref[k], other[k]), k  # bit for bit
+            for k in ref:  # bit for bit; NaN where a series is undefined (self_collision far from contact)
+                assert np.array_equal(ref[k], other[k], equal_nan=ref[k].dtype.kind == "f"), k
