@@ -35,8 +35,8 @@ SCRIPT = ROOT / "commands" / "talos-listing3.txt"
 
 #: (horizon, solver, label); "daqp-cold" is the generic form on daqp.solve
 CASES = [
-    ("receding", "daqp", "daqp (structured, default)"),
-    ("whole", "banded", "banded active set (default, whole)"),
+    ("receding", "daqp", "daqp (structured, receding default)"),
+    ("whole", "banded", "banded active set (the default)"),
     ("whole", "piqp", "piqp"),
     ("whole", "clarabel", "clarabel"),
     ("whole", "osqp", "osqp"),

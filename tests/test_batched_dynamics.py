@@ -105,3 +105,24 @@ def test_planned_walks_match_pinocchio(script):
         ref_zmp, ref_com = pinocchio_zmp(result.robot.model, motion.posture.q, motion.v, motion.a)
         np.testing.assert_allclose(motion.zmp, ref_zmp, rtol=0, atol=1e-9)
         np.testing.assert_allclose(motion.com, ref_com, rtol=0, atol=1e-12)
+
+
+def test_validation_kinematics_match_pinocchio():
+    from hwpg_cli.robot.multibody import MultibodyRobot
+    from hwpg_cli.robot.robot_file import SIDES
+    from hwpg_cli.validation.context import Kinematics
+
+    robot = MultibodyRobot(load_robot_spec("talos"))
+    model = robot.model
+    q, _, _ = random_motion(model, 50, seed=6, still=model.names[20:])  # some joints still: welded
+    kin = Kinematics.compute(robot, q)
+    data = model.createData()
+    for k in range(q.shape[0]):
+        pin.framesForwardKinematics(model, data, q[k])
+        for s in SIDES:
+            sole = data.oMf[robot.legs[s].sole_frame_id]
+            np.testing.assert_allclose(kin.sole_position[s][k], sole.translation, atol=1e-12)
+            np.testing.assert_allclose(kin.sole_rotation[s][k], sole.rotation, atol=1e-12)
+            parent = data.oMi[kin.parent_joint[s]]
+            np.testing.assert_allclose(kin.parent_position[s][k], parent.translation, atol=1e-12)
+            np.testing.assert_allclose(kin.parent_rotation[s][k], parent.rotation, atol=1e-12)

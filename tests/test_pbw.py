@@ -110,14 +110,19 @@ def test_listing3_on_hrp2_cart_table_and_rest(planned):
         assert verts[:, 0].min() < c[-1, 0] < verts[:, 0].max() and verts[:, 1].min() < c[-1, 1] < verts[:, 1].max()
 
 
-def test_listing3_on_talos_stage1_in_process():
-    com, gen, problem, polys = stage1(LISTING3["talos"], "talos")
+@pytest.mark.parametrize("horizon", ["whole", "receding"])
+def test_listing3_on_talos_stage1_in_process(horizon):
+    sets = () if horizon == "whole" else ("setpbwparameters=HORIZON,receding",)  # whole: the default
+    com, gen, problem, polys = stage1(LISTING3["talos"], "talos", *sets)
     h = problem.model.com_height / problem.model.gravity
     zmp = com.zmp_reference
     np.testing.assert_allclose(zmp, com.position[:, :2] - h * com.acceleration[:, :2], rtol=0, atol=1e-9)
     assert polys.violation(zmp).max() < TOL
     assert np.abs(com.velocity[-1]).max() < 1e-9 and np.abs(com.acceleration[-1]).max() < 1e-9
     assert polys.polygons[polys.index[com.position.shape[0] - 1]].violation(com.position[-1, :2])[0] < 0
+    if horizon == "whole":
+        assert gen.stats.mode == "whole" and gen.stats.backend == "banded"
+        return
     assert gen.stats.mode == "receding" and gen.stats.backend == "daqp" and gen.stats.qps > 1000
     # far fewer iterations than constraints: the shifted active set
     assert gen.stats.iterations / gen.stats.qps < 3
@@ -250,7 +255,7 @@ def test_turned_feet_couple_x_and_y():
         assert np.abs(com.velocity[-1]).max() < 1e-9
     assert gen.stats.mode == "whole"
     assert any(not p.is_box for p in polys.polygons if p.phase.kind == "single")
-    com, gen, _, _ = stage1(arc, "hrp2-lipm")
+    com, gen, _, _ = stage1(arc, "hrp2-lipm", "setpbwparameters=HORIZON,receding")
     assert gen.stats.coupled > 0
 
 
@@ -269,12 +274,14 @@ def test_constraints_only_at_qp_samples_leave_the_polygon_in_between():
 @pytest.mark.parametrize("setting, pattern", [
     ("setpbwconstraint=XY,0.25,0.05", r"PBW: no support polygon at t = 0\.005 s \(step 0, initial double support\): "
                                       r"the x margins 0\.25 m take the whole sole length"),
-    ("setpbwconstraint=N,10", r"PBW: the ZMP cannot stay inside the support polygon at t = \d+\.\d{3} s, step \d: "
+    ("setpbwconstraint=N,10 setpbwparameters=HORIZON,receding",
+     r"PBW: the ZMP cannot stay inside the support polygon at t = \d+\.\d{3} s, step \d: "
                               r".*QP planned at t = \d+\.\d{3} s"),
 ])
 def test_infeasible_exits_3(tmp_path, setting, pattern):
     out = tmp_path / "walk.h5"
-    r = run_hwpg("plan", LISTING3["hrp2-lipm"], "--robot", "hrp2-lipm", "-o", out, "--set", setting)
+    sets = [a for one in setting.split() for a in ("--set", one)]  # a short horizon fails in receding mode only
+    r = run_hwpg("plan", LISTING3["hrp2-lipm"], "--robot", "hrp2-lipm", "-o", out, *sets)
     assert r.returncode == 3, r.stderr
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and re.search(pattern, lines[0]), lines
@@ -283,7 +290,7 @@ def test_infeasible_exits_3(tmp_path, setting, pattern):
 
 def test_infeasible_names_the_time_and_the_step():
     with pytest.raises(PlanRejected, match=r"at t = \d+\.\d{3} s, step [1-6]: (single|double) support"):
-        stage1(LISTING3["hrp2-lipm"], "hrp2-lipm", "setpbwconstraint=N,10")
+        stage1(LISTING3["hrp2-lipm"], "hrp2-lipm", "setpbwconstraint=N,10", "setpbwparameters=HORIZON,receding")
 
 
 def test_T_not_a_multiple_of_the_period_is_located(tmp_path):
@@ -315,7 +322,7 @@ def test_commands_and_defaults():
     state = parse_text(":setpbwconstraint XY 0.07 0.05 T 0.01 N 150\n:setpbwparameters WEIGHTS 1 2\n", "w.txt")
     s = read_settings(state, 0.005)
     assert (s.margins, s.T, s.r, s.N) == ((0.07, 0.05), 0.01, 2, 150)
-    assert (s.alpha, s.beta, s.formulation, s.horizon, s.every_sample) == (1.0, 2.0, "eq20", "receding", True)
+    assert (s.alpha, s.beta, s.formulation, s.horizon, s.every_sample) == (1.0, 2.0, "eq20", "whole", True)
     d = read_settings(parse_text(":omega 0.0\n", "w.txt"), 0.005)
     assert (d.margins, d.T, d.N) == ((0.04, 0.04), 0.02, 75)  # jrl-walkgen's defaults
     assert (d.alpha, d.beta) == (200.0, 1000.0)

@@ -110,3 +110,13 @@ def chunks(n: int, size: int = CHUNK) -> Iterator[slice]:
     """Consecutive slices of ``range(n)`` of at most ``size`` samples."""
     for start in range(0, n, size):
         yield slice(start, min(n, start + size))
+
+
+def joint_placement(frames: Frames, tree: KinematicTree, joint: int) -> tuple[np.ndarray, np.ndarray]:
+    """World placement of ``joint`` over a chunk, (3,3,N) and (3,N), also when ``tree`` (a
+    :func:`~hwpg_cli.dynamics.tree.frozen` tree) welded it to an ancestor."""
+    if joint in frames.rotation:
+        return frames.rotation[joint], frames.translation[joint]
+    anc, R, p = tree.welds[joint]
+    Ra = frames.rotation[anc]
+    return times_fixed(Ra, R), frames.translation[anc] + rotate_fixed(Ra, p)

@@ -254,28 +254,29 @@ class Kinematics:
 
     @classmethod
     def compute(cls, robot, q: np.ndarray) -> Kinematics:
-        import pinocchio as pin
+        from hwpg_cli.dynamics.batched import chunks, joint_placement, placements, rotate_fixed, times_fixed
+        from hwpg_cli.dynamics.tree import frozen, kinematic_tree
 
         t0 = time.perf_counter()
         model = robot.model
-        data = model.createData()
         n = q.shape[0]
-        fids = {s: robot.legs[s].sole_frame_id for s in SIDES}
+        frames = {s: model.frames[robot.legs[s].sole_frame_id] for s in SIDES}
         parents = {s: int(model.parents[robot.legs[s].joint_ids[0]]) for s in SIDES}
         sp = {s: np.empty((n, 3)) for s in SIDES}
         sr = {s: np.empty((n, 3, 3)) for s in SIDES}
         pp = {s: np.empty((n, 3)) for s in SIDES}
         pr = {s: np.empty((n, 3, 3)) for s in SIDES}
-        # Only the legs' chains are needed: forwardKinematics of the whole model costs about
-        # 2 µs, the Python glue around it dominates (one loop, no per-joint work in Python).
-        oMi = data.oMi
-        for k in range(n):
-            pin.forwardKinematics(model, data, q[k])
+        # forward kinematics batched over samples (dynamics/batched.py), the still joints welded
+        tree = frozen(kinematic_tree(model), q)
+        for c in chunks(n):
+            f = placements(tree, np.ascontiguousarray(q[c].T))
             for s in SIDES:
-                M = pin.updateFramePlacement(model, data, fids[s])
-                sp[s][k], sr[s][k] = M.translation, M.rotation
-                P = oMi[parents[s]]
-                pp[s][k], pr[s][k] = P.translation, P.rotation
+                R, p = joint_placement(f, tree, int(frames[s].parentJoint))
+                M = frames[s].placement
+                sr[s][c] = np.moveaxis(times_fixed(R, np.asarray(M.rotation)), 2, 0)
+                sp[s][c] = (rotate_fixed(R, np.asarray(M.translation)) + p).T
+                R, p = joint_placement(f, tree, parents[s])
+                pr[s][c], pp[s][c] = np.moveaxis(R, 2, 0), p.T
         return cls(sp, sr, pp, pr, parents, time.perf_counter() - t0)
 
 

@@ -152,7 +152,7 @@ def _keyword_apply(cmd: str, keys_fn):
 
 
 _C_DEFAULT = ("XY", *DEFAULT_MARGINS, "T", DEFAULT_T, "N", DEFAULT_N)
-_P_DEFAULT = ("FORMULATION", "eq20", "WEIGHTS", DEFAULT_ALPHA, DEFAULT_BETA, "HORIZON", "receding",
+_P_DEFAULT = ("FORMULATION", "eq20", "WEIGHTS", DEFAULT_ALPHA, DEFAULT_BETA, "HORIZON", "whole",
               "SOLVER", "auto", "SAMPLES", "control")
 
 REGISTRY.register(CommandSpec(
