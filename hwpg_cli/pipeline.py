@@ -11,6 +11,7 @@ family's registry, so a new one fits without editing this file.
 from __future__ import annotations
 
 import time as _time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -100,6 +101,8 @@ class PatternGenerator:
         self.params = walk_parameters(state)
         self.algorithm = ALGORITHMS[self.params.algorithm]
         self.timings: dict[str, float] = {}
+        #: called with a stage's name when it starts (hwpg plan's progress line)
+        self.on_stage: Callable[[str], None] | None = None
         with self._timed("robot"):
             self.robot = robot if robot is not None else load_robot(spec)
         self.ctx = self._context()
@@ -126,6 +129,8 @@ class PatternGenerator:
 
         class _T:
             def __enter__(self):
+                if gen.on_stage is not None:
+                    gen.on_stage(name)
                 self.t = _time.perf_counter()
 
             def __exit__(self, *exc):

@@ -21,6 +21,7 @@ class PlanOptions:
     validate: bool = True
     strict: bool = False
     verbose: bool = False
+    progress: bool = False  # a progress line on stderr when it is a terminal (one plan, not -q)
 
 
 def plan_one(script: Path, out: Path, spec: Any, overrides: tuple[str, ...], robot: Any = None,
@@ -40,20 +41,32 @@ def plan_text(name: str, text: str, out: Path, spec: Any, overrides: tuple[str, 
         robot: a robot model built earlier from ``spec`` (None: build it).
         shown: the path the summary names (default ``out``), when ``out`` is a scratch file.
     """
+    from hwpg_cli.plugins import load_plugins
+    from hwpg_cli.progress import PlanProgress
+
+    load_plugins()
+    progress = PlanProgress.for_terminal(f"planning {Path(name).name}", quiet=not options.progress)
+    try:
+        return _plan_text(name, text, out, spec, overrides, robot, options, shown, progress)
+    finally:
+        progress.close()
+
+
+def _plan_text(name: str, text: str, out: Path, spec: Any, overrides: tuple[str, ...], robot: Any,
+               options: PlanOptions, shown: Path | None, progress: Any) -> tuple[Any, str]:
     from hwpg_cli.io.atomic import atomic_output
     from hwpg_cli.io.plan_file import plan_contents
     from hwpg_cli.io.trajectory_file import write_trajectory
     from hwpg_cli.language.parser import parse_override, parse_text
     from hwpg_cli.pipeline import PatternGenerator
-    from hwpg_cli.plugins import load_plugins
     from hwpg_cli.robot.walk_defaults import walk_defaults_state
 
-    load_plugins()
     t0 = time.perf_counter()
     state = parse_text(text, name, state=walk_defaults_state(spec, name))
     for i, ov in enumerate(overrides, start=1):
         parse_override(ov, i, state)
     gen = PatternGenerator(spec, state, robot)
+    gen.on_stage = progress.stage
     result = gen.run()
     attrs, datasets, groups = plan_contents(result, text, Path(name).name)
     report_lines: list[str] = []
@@ -61,6 +74,7 @@ def plan_text(name: str, text: str, out: Path, spec: Any, overrides: tuple[str, 
     if options.validate:
         from hwpg_cli.validation import inputs_from_datasets, run_checks
 
+        progress.stage("validation")
         report = run_checks(*inputs_from_datasets(datasets, attrs, groups), robot=getattr(result, "robot", None))
         lines = report.summary_lines()
         report_lines = lines if options.verbose else [lines[0]] + [ln for ln in lines[1:] if "FAIL" in ln[:8]]
@@ -70,6 +84,7 @@ def plan_text(name: str, text: str, out: Path, spec: Any, overrides: tuple[str, 
         datasets.update(report.datasets())
         groups.update(report.group_attrs())
     t_check = time.perf_counter() - t_check
+    progress.stage("writing")
     with atomic_output(out) as tmp:
         write_trajectory(tmp, attrs, datasets, groups)
     elapsed = time.perf_counter() - t0

@@ -67,7 +67,7 @@ def plan(scripts: tuple[Path, ...], output: str | None, robot: str, overrides: t
     outdir = Path(output) if output is not None and folder else None
     if strict and no_validate:
         raise OptionError("--strict needs the validation: drop --no-validate")
-    options = PlanOptions(validate=not no_validate, strict=strict, verbose=verbose)
+    options = PlanOptions(validate=not no_validate, strict=strict, verbose=verbose, progress=not quiet)
     job_list = make_jobs(scripts, outdir, single, overrides, sweeps)
     from hwpg_cli.io.atomic import check_output_path
 

@@ -1,0 +1,59 @@
+"""hwpg plan's progress line: on a terminal only, never with -q or when stderr is a pipe (real subprocesses)."""
+
+from __future__ import annotations
+
+import os
+import pty
+import select
+import subprocess
+import sys
+
+from conftest import ROOT
+
+SCRIPT = "commands/talos-listing1.txt"
+
+
+def plan_on_a_terminal(tmp_path, *options: str) -> tuple[int, bytes, bytes]:
+    """Run hwpg plan with stderr on a pseudo-terminal (the line shows at once: delay 0)."""
+    env = dict(os.environ, HWPG_PROGRESS_DELAY="0")
+    master, slave = pty.openpty()
+    proc = subprocess.Popen([sys.executable, "-m", "hwpg_cli", "plan", SCRIPT, "-o", str(tmp_path / "w.h5"),
+                             *options], cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=slave,
+                            stdin=subprocess.DEVNULL)
+    os.close(slave)
+    err = b""
+    while True:
+        ready, _, _ = select.select([master], [], [], 120)
+        if not ready:
+            break
+        try:
+            chunk = os.read(master, 4096)
+        except OSError:  # the child closed the terminal
+            break
+        if not chunk:
+            break
+        err += chunk
+    out = proc.stdout.read() if proc.stdout else b""
+    proc.wait(timeout=120)
+    os.close(master)
+    return proc.returncode, out, err
+
+
+def test_a_terminal_shows_the_stages_then_erases_the_line(tmp_path):
+    code, out, err = plan_on_a_terminal(tmp_path)
+    assert code == 0
+    assert b"planning talos-listing1.txt: [" in err and b"validation" in err
+    assert err.endswith(b"\r\x1b[K")  # erased before the summary
+    assert out.startswith(str(tmp_path / "w.h5").encode())
+
+
+def test_quiet_draws_nothing_on_a_terminal(tmp_path):
+    code, out, err = plan_on_a_terminal(tmp_path, "-q")
+    assert code == 0 and err == b"" and out == b""
+
+
+def test_a_pipe_gets_no_progress(tmp_path):
+    env = dict(os.environ, HWPG_PROGRESS_DELAY="0")
+    r = subprocess.run([sys.executable, "-m", "hwpg_cli", "plan", SCRIPT, "-o", str(tmp_path / "w.h5")], cwd=ROOT,
+                       env=env, capture_output=True, text=True, timeout=300, check=False)
+    assert r.returncode == 0 and r.stderr == ""
