@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import signal
 import subprocess
 import sys
@@ -20,6 +19,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
+from dask_cluster import Cluster
 
 pytestmark = pytest.mark.dask
 
@@ -33,16 +33,6 @@ ONE_STEP = ":stepseq 0.0 -0.085 0.0 0.2 0.17 0.0\n"                # the shortes
 CLOCK = {"created", "wall_time", "DIMENSION_LIST", "REFERENCE_LIST"}
 
 
-def dask_cli() -> str:
-    exe = Path(sys.executable).with_name("dask")
-    return str(exe) if exe.exists() else (shutil.which("dask") or "dask")
-
-
-def worker_env() -> dict[str, str]:
-    # as `hwpg` sets it for itself (cli/main.py): one BLAS thread, the same sums in the same order
-    return {**os.environ, "OPENBLAS_NUM_THREADS": "1"}
-
-
 def hwpg(*args, cwd: Path, env: dict | None = None, **kw) -> subprocess.Popen:
     env = {k: v for k, v in (env or os.environ).items() if k not in ("HWPG_DEBUG", "HWPG_SCHEDULER")}
     return subprocess.Popen([sys.executable, "-m", "hwpg_cli", *map(str, args)], cwd=cwd, env=env, text=True,
@@ -52,61 +42,6 @@ def hwpg(*args, cwd: Path, env: dict | None = None, **kw) -> subprocess.Popen:
 def finish(proc: subprocess.Popen, timeout: float = 240) -> tuple[int, str, str]:
     out, err = proc.communicate(timeout=timeout)
     return proc.returncode, out, err
-
-
-class Cluster:
-    """A scheduler and named workers, each its own process; :meth:`stop` ends every one of them."""
-
-    def __init__(self, folder: Path):
-        self.folder = folder
-        self.file = folder / "scheduler.json"
-        self.procs: dict[str, subprocess.Popen] = {}
-        self.procs["scheduler"] = subprocess.Popen(
-            [dask_cli(), "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
-             "--scheduler-file", str(self.file)], cwd=folder, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        self.address = self._wait_address()
-
-    def _wait_address(self) -> str:
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline:
-            if self.file.exists():
-                try:
-                    return json.loads(self.file.read_text())["address"]
-                except (json.JSONDecodeError, KeyError):
-                    pass
-            time.sleep(0.1)
-        raise RuntimeError("dask scheduler did not start")
-
-    def add_worker(self, name: str) -> None:
-        # no nanny: the process we kill is the worker itself (a nanny would restart it)
-        workdir = self.folder / name
-        workdir.mkdir(exist_ok=True)
-        self.procs[name] = subprocess.Popen(
-            [dask_cli(), "worker", self.address, "--name", name, "--nthreads", "1", "--no-nanny",
-             "--host", "127.0.0.1", "--no-dashboard", "--local-directory", str(workdir)],
-            cwd=workdir, env=worker_env(), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-
-    def client(self):
-        return distributed.Client(self.address, timeout=30, set_as_default=False)
-
-    def wait_workers(self, n: int) -> None:
-        with self.client() as c:
-            c.wait_for_workers(n, timeout=120)
-
-    def kill(self, name: str) -> None:
-        self.procs[name].send_signal(signal.SIGKILL)
-        self.procs[name].wait(timeout=30)
-
-    def stop(self) -> None:
-        for proc in reversed(list(self.procs.values())):
-            if proc.poll() is None:
-                proc.terminate()
-        for proc in self.procs.values():
-            try:
-                proc.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait(timeout=20)
 
 
 @pytest.fixture(scope="module")
@@ -253,18 +188,21 @@ def test_a_killed_worker_loses_nothing_and_the_sweep_is_the_local_one(cluster, c
     assert lc == 2, lerr  # bad input (typo) outranks the rejections (far)
     remote = hwpg("plan", *batch, "-o", "cluster/", "--scheduler", cluster.address, "-q",
                   "--summary", "cluster/s.json", cwd=client_dir)
-    deadline = time.monotonic() + 120
-    while not list((client_dir / "cluster").glob("*.h5")) and time.monotonic() < deadline:
-        time.sleep(0.05)
-    cluster.kill("w1")
+    with cluster.client() as c:
+        w1 = next(a for a, w in c.scheduler_info()["workers"].items() if w["name"] == "w1")
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline and not (list((client_dir / "cluster").glob("*.h5"))
+                                                   and c.processing().get(w1)):
+            time.sleep(0.05)
+        jobs_on_w1 = len(c.processing().get(w1, ()))
+    cluster.kill("w1")  # with jobs on it, some files written
     written_before_kill = len(list((client_dir / "cluster").glob("*.h5")))
     rc, _, rerr = finish(remote)
-    assert 0 < written_before_kill < 12, "the worker was killed midway"
+    assert 0 < written_before_kill < 12 and jobs_on_w1 > 0, "the worker was killed midway, with jobs"
     assert rc == 2, rerr
     rows = assert_same_rows(client_dir / "local/s.json", client_dir / "cluster/s.json")
     assert len(rows) == 24 and sum(r["exit_code"] == 0 for r in rows) == 12
     assert {r["verdict"] for r in rows} == {"ok", "rejected", "bad input"}  # failures are rows
-    assert len({r["worker"] for r in rows if r["exit_code"] == 0}) == 2, "both workers planned"
     assert rerr.strip().splitlines()[-1] == "hwpg: error: 12 of 24 plans failed"
     assert "\r" not in rerr and "Traceback" not in rerr
     assert_same_files(client_dir / "local", client_dir / "cluster")
