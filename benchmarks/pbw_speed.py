@@ -54,15 +54,11 @@ def child(horizon: str, solver: str, repeat: int, robot: str) -> dict:
     sys.path.insert(0, str(ROOT))
     import numpy as np
 
-    from hwpg_cli.com.base import COM_GENERATORS, ComProblem
-    from hwpg_cli.com.preview import GRAVITY, CartTable
+    from hwpg_cli.core import stages
     from hwpg_cli.language.parser import parse_override, parse_text
     from hwpg_cli.pipeline import PatternGenerator
     from hwpg_cli.plugins import load_plugins
     from hwpg_cli.robot.robot_file import load_robot_spec
-    from hwpg_cli.steps.base import STEP_PLANNERS
-    from hwpg_cli.steps.timeline import build_timeline
-    from hwpg_cli.zmp.base import ZMP_REFERENCES
 
     load_plugins()
     state = parse_text(SCRIPT.read_text(), SCRIPT.name)
@@ -70,12 +66,9 @@ def child(horizon: str, solver: str, repeat: int, robot: str) -> dict:
     parse_override(f"setpbwparameters=HORIZON,{horizon},SOLVER,{'quadprog' if generic else solver}", 1, state)
     spec = load_robot_spec(robot)
     pg = PatternGenerator(spec, state)
-    p, ctx = pg.params, pg.ctx
-    plan = STEP_PLANNERS[p.walkmode].from_context(ctx).build(ctx)
-    tl = build_timeline(plan, p.period, p.preview_time, p.tds)
-    zmp = ZMP_REFERENCES[pg.algorithm.zmp_reference].from_context(ctx).generate(plan, tl)
-    problem = ComProblem(CartTable(p.period, float(ctx.com0[2]), GRAVITY), tl, plan, zmp, spec.sole, ctx.com0,
-                         dict(state.values))
+    ctx = pg.ctx
+    steps = stages.footsteps(ctx, pg.algorithm)
+    refs = stages.references(steps, pg.algorithm)
     import hwpg_cli.com.pbw.solvers as S
 
     if generic:
@@ -97,11 +90,11 @@ def child(horizon: str, solver: str, repeat: int, robot: str) -> dict:
     t_import = time.perf_counter() - t0
     for _ in range(1 + repeat):
         t0 = time.perf_counter()
-        gen = COM_GENERATORS["PBW QP"].from_context(ctx)
         try:
-            com = gen.generate(problem)
+            s1 = stages.stage1(steps, pg.algorithm, refs)
         except Exception as exc:  # a solver that fails is a result too
             return {"error": str(exc).splitlines()[0][:160]}
+        gen, com = s1.com_generator, s1.com
         times.append(time.perf_counter() - t0)
         out = com
         if times[0] > 2.0:  # a slow solver: its cold time says enough

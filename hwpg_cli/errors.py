@@ -56,6 +56,22 @@ class PlanRejected(HwpgError):
     exit_code = EXIT_REJECTED
 
 
+class OutOfReach(PlanRejected):
+    """A foot target is beyond its leg (a longer step or a higher CoM only makes it worse)."""
+
+    def __init__(self, message: str, side: str):
+        super().__init__(message)
+        self.side = side
+
+
+class JointLimitExceeded(PlanRejected):
+    """A joint of the realized motion leaves its limits."""
+
+    def __init__(self, message: str, joint: str):
+        super().__init__(message)
+        self.joint = joint
+
+
 class BatchFailed(HwpgError):
     """Some plans of a batch failed; the exit code says the worst kind (1, then 2, then 3)."""
 

@@ -3,51 +3,46 @@
 footsteps → ZMP reference and feet → CoM (stage 1) → posture → multibody ZMP →
 second preview stage → corrected posture → multibody ZMP of the final motion.
 
-Which strategy runs at each stage is picked by name from the script
-(``:SetAlgoForZmpTrajectory``, ``:walkmode``); strategies add themselves to their
-family's registry, so a new one fits without editing this file.
+The stages themselves are :mod:`hwpg_cli.core.stages`; which strategy runs at
+each is picked by name from the script (``:SetAlgoForZmpTrajectory``,
+``:walkmode``). Importing this module loads the strategies (the facade imports
+them, never the other way), so that from Python::
+
+    from hwpg_cli.pipeline import plan
+    result = plan("commands/talos-listing1.txt", robot="talos")
+    print(result.com.position[-1])
 """
 
 from __future__ import annotations
 
+import contextlib
 import time as _time
-from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from hwpg_cli.com.base import COM_GENERATORS, ComProblem, ComTrajectory
-from hwpg_cli.com.preview import GRAVITY, CartTable
-from hwpg_cli.com.second_stage import second_stage_correction
-from hwpg_cli.core import ALGORITHMS, Algorithm, StageContext, is_multibody
-from hwpg_cli.feet.base import FOOT_TRAJECTORIES, FeetTrajectories, FootTrajectory
-from hwpg_cli.language.parser import ScriptState
+from hwpg_cli.com.base import ComTrajectory
+from hwpg_cli.core import ALGORITHMS, Algorithm, StageContext, is_multibody, stages
+from hwpg_cli.core.stages import MultibodyMotion
+from hwpg_cli.feet.base import FeetTrajectories
+from hwpg_cli.language.parser import ScriptState, parse_override, parse_text, read_script
 from hwpg_cli.parameters import WalkParameters, parameters_json, walk_parameters
 from hwpg_cli.plugins import load_plugins
-from hwpg_cli.posture.base import POSTURE_REALIZERS, Posture
-from hwpg_cli.robot.robot_file import RobotSpec
-from hwpg_cli.steps.base import STEP_PLANNERS
+from hwpg_cli.robot.robot_file import RobotSpec, load_robot_spec
 from hwpg_cli.steps.footsteps import Pose2D, StepPlan
-from hwpg_cli.steps.timeline import Timeline, build_timeline
-from hwpg_cli.zmp.base import ZMP_REFERENCES, ZmpReference
+from hwpg_cli.steps.timeline import Timeline
+from hwpg_cli.zmp.base import ZmpReference
+
+__all__ = ["MultibodyMotion", "PatternGenerator", "PlanResult", "load_robot", "plan"]
 
 NAME = "pattern generator"
 
 
 #: the former name of :class:`~hwpg_cli.core.context.StageContext`
 StrategyContext = StageContext
-
-
-@dataclass(frozen=True, eq=False)
-class MultibodyMotion:
-    """A realized whole-body motion and its dynamics."""
-
-    posture: Posture
-    v: np.ndarray
-    a: np.ndarray
-    zmp: np.ndarray
-    com: np.ndarray
 
 
 @dataclass(frozen=True, eq=False)
@@ -124,88 +119,46 @@ class PatternGenerator:
         origin = Pose2D(float(com0[0]), float(com0[1]), 0.0) if self.spec.zmp_start == "com" else Pose2D(0.0, 0.0, 0.0)
         return StageContext(self.state, self.params, r, poses[0], poses[1], half, com0, com_ref, origin)
 
-    def _timed(self, name: str):
-        gen = self
-
-        class _T:
-            def __enter__(self):
-                if gen.on_stage is not None:
-                    gen.on_stage(name)
-                self.t = _time.perf_counter()
-
-            def __exit__(self, *exc):
-                gen.timings[name] = gen.timings.get(name, 0.0) + _time.perf_counter() - self.t
-        return _T()
+    @contextlib.contextmanager
+    def _timed(self, name: str) -> Iterator[None]:
+        if self.on_stage is not None:
+            self.on_stage(name)
+        t = _time.perf_counter()
+        try:
+            yield
+        finally:
+            self.timings[name] = self.timings.get(name, 0.0) + _time.perf_counter() - t
 
     # -- the stages -----------------------------------------------------------------------------
     def run(self) -> PlanResult:
-        p, alg, ctx = self.params, self.algorithm, self.ctx
-        model = CartTable(p.period, float(ctx.com0[2]), GRAVITY)
+        """Compose the stages (:mod:`hwpg_cli.core.stages`): the only place that knows their order."""
+        p, alg = self.params, self.algorithm
         with self._timed("footsteps"):
-            planner = STEP_PLANNERS.create(p.walkmode, ctx)
-            plan = planner.build(ctx)
-            timeline = build_timeline(plan, p.period, p.preview_time, p.tds)
-        if plan.com_height is not None:
-            model = CartTable(p.period, plan.com_height, GRAVITY)
-            ctx = self.ctx = replace(ctx, com0=np.array([ctx.com0[0], ctx.com0[1], plan.com_height]))
-        feet_name = getattr(planner, "feet", None) or alg.feet
-        posture_name = getattr(planner, "posture", None) or alg.posture
-        rows = timeline.rows
-        time = (np.arange(rows) + 1) * p.period
-        with self._timed("zmp reference"):
-            zmp = ZMP_REFERENCES.create(alg.zmp_reference, self.ctx).generate(plan, timeline)
-        with self._timed("feet"):
-            feet_gen = FOOT_TRAJECTORIES.create(feet_name, self.ctx)
-            feet_all = feet_gen.generate(plan, timeline, self.spec.sole)
-            feet = FeetTrajectories(_rows(feet_all.left, rows), _rows(feet_all.right, rows))
-        problem = ComProblem(model, timeline, plan, zmp, self.spec.sole, ctx.com0, dict(self.state.values))
-        with self._timed("stage 1"):
-            com1 = COM_GENERATORS.create(alg.com_generator, self.ctx).generate(problem)
-        if hasattr(feet_gen, "with_com"):
-            with self._timed("feet"):
-                feet = feet_gen.with_com(feet, com1, timeline)
-        com, motion, motion1 = com1, None, None
+            steps = stages.footsteps(self.ctx, alg)
+        self.ctx = steps.ctx
+        s1 = stages.stage1(steps, alg, timed=self._timed)
+        com, motion, motion1 = s1.com, None, None
         if is_multibody(self.robot):
-            realizer = POSTURE_REALIZERS.create(posture_name, self.ctx)
-            motion = self._realize(realizer, com1, feet, time, "stage 1")
+            motion = self._realize(steps, s1.com, s1.feet, "stage 1")
             if alg.second_stage:
                 motion1 = motion
                 with self._timed("stage 2"):
-                    dz = com1.zmp_reference - motion1.zmp
-                    d = second_stage_correction(model, dz, timeline.preview)
-                    com = ComTrajectory(
-                        position=com1.position + _xy(d[:, 0]), velocity=com1.velocity + _xy(d[:, 1]),
-                        acceleration=com1.acceleration + _xy(d[:, 2]), yaw=com1.yaw,
-                        zmp_reference=com1.zmp_reference, extra=com1.extra)
-                motion = self._realize(realizer, com, feet, time, "stage 2")
+                    com = stages.stage2(steps, s1.com, motion1)
+                motion = self._realize(steps, com, s1.feet, "stage 2")
         return PlanResult(
-            spec=self.spec, robot=self.robot, params=p, algorithm=alg, plan=plan, timeline=timeline, time=time,
-            com=com, com_stage1=com1, zmp=zmp, zmp_reference=com.zmp_reference, feet=feet, motion=motion,
-            motion_stage1=motion1, parameters_json=parameters_json(self.state), timings=dict(self.timings))
+            spec=self.spec, robot=self.robot, params=p, algorithm=alg, plan=steps.plan, timeline=steps.timeline,
+            time=steps.time, com=com, com_stage1=s1.com, zmp=s1.zmp, zmp_reference=com.zmp_reference, feet=s1.feet,
+            motion=motion, motion_stage1=motion1, parameters_json=parameters_json(self.state),
+            timings=dict(self.timings))
 
-    def _realize(self, realizer, com: ComTrajectory, feet: FeetTrajectories, time: np.ndarray,
+    def _realize(self, steps: stages.Footsteps, com: ComTrajectory, feet: FeetTrajectories,
                  stage: str) -> MultibodyMotion:
-        from hwpg_cli.dynamics.finite_differences import differentiate
-        from hwpg_cli.dynamics.multibody_zmp import multibody_zmp
-
-        r = self.robot
+        robot = self.robot
+        assert is_multibody(robot)  # (run() realizes only multibody robots)
         with self._timed(f"posture ({stage})"):
-            posture = realizer.realize(com.position, com.yaw, feet, time)
+            posture = stages.realization(steps, com, feet)
         with self._timed(f"multibody ZMP ({stage})"):
-            v, a = differentiate(r.model, posture.q, self.params.period)
-            zmp, com_mb = multibody_zmp(r.model, r.data, posture.q, v, a)
-        return MultibodyMotion(posture, v, a, zmp, com_mb)
-
-
-def _rows(f: FootTrajectory, rows: int) -> FootTrajectory:
-    return FootTrajectory(f.position[:rows], f.yaw[:rows], f.pitch[:rows], f.contact[:rows],
-                          {k: v[:rows] for k, v in f.extra.items()})
-
-
-def _xy(a: np.ndarray) -> np.ndarray:
-    out = np.zeros((a.shape[0], 3))
-    out[:, :2] = a
-    return out
+            return stages.multibody_zmp(robot, posture, self.params.period)
 
 
 def load_robot(spec: RobotSpec):
@@ -217,6 +170,27 @@ def load_robot(spec: RobotSpec):
     from hwpg_cli.robot.point_mass import PointMassRobot
 
     return PointMassRobot(spec)
+
+
+def plan(script: str | Path, robot: str = "talos", overrides: tuple[str, ...] = ()) -> PlanResult:
+    """Plan a command script file as ``hwpg plan`` does, without writing or validating it.
+
+    Args:
+        script: the command script.
+        robot: a robot name (``talos``, ``hrp2-lipm``, …) or a robot file, as ``--robot`` takes.
+        overrides: ``name=value`` settings applied after the script, as ``--set`` takes.
+
+    Raises:
+        HwpgError: a one-line error (bad script, robot file, or a plan that is physically unacceptable).
+    """
+    from hwpg_cli.robot.walk_defaults import walk_defaults_state
+
+    spec = load_robot_spec(robot)
+    name, text = read_script(script)
+    state = parse_text(text, name, state=walk_defaults_state(spec, name))
+    for i, ov in enumerate(overrides, start=1):
+        parse_override(ov, i, state)
+    return PatternGenerator(spec, state).run()
 
 
 load_plugins()  # the facade imports the strategies (never the other way)

@@ -15,21 +15,18 @@ import numpy as np
 import pytest
 from conftest import ROOT, run_hwpg
 
-from hwpg_cli.com.base import COM_GENERATORS, ComProblem
+from hwpg_cli.com.base import COM_GENERATORS
 from hwpg_cli.com.pbw.constraints import Phase, convex_hull, make_polygon, shrunk_sole, sole_corners, support_polygons
 from hwpg_cli.com.pbw.formulation import cart_table, prediction, z_form
 from hwpg_cli.com.pbw.solvers import BACKENDS
 from hwpg_cli.com.pbw.strategy import integrate_jerk, read_settings
-from hwpg_cli.com.preview import GRAVITY, CartTable
+from hwpg_cli.core import stages
 from hwpg_cli.errors import PlanRejected, ScriptError
 from hwpg_cli.language.parser import parse_override, parse_text
 from hwpg_cli.pipeline import PatternGenerator
 from hwpg_cli.plugins import load_plugins
 from hwpg_cli.robot.robot_file import SoleSpec, load_robot_spec
-from hwpg_cli.steps.base import STEP_PLANNERS
 from hwpg_cli.steps.footsteps import Pose2D
-from hwpg_cli.steps.timeline import build_timeline
-from hwpg_cli.zmp.base import ZMP_REFERENCES
 
 TOL = 1e-6  # [m]: the ZMP inside its polygon
 LISTING3 = {"talos": "commands/talos-listing3.txt", "hrp2-lipm": "commands/hrp2-listing3.txt"}
@@ -48,15 +45,10 @@ def stage1(script: str, robot: str = "hrp2-lipm", *sets: str):
         parse_override(s, i + 1, state)
     spec = load_robot_spec(robot)
     pg = PatternGenerator(spec, state)
-    p, ctx = pg.params, pg.ctx
-    plan = STEP_PLANNERS[p.walkmode].from_context(ctx).build(ctx)
-    tl = build_timeline(plan, p.period, p.preview_time, p.tds)
-    zmp = ZMP_REFERENCES[pg.algorithm.zmp_reference].from_context(ctx).generate(plan, tl)
-    problem = ComProblem(CartTable(p.period, float(ctx.com0[2]), GRAVITY), tl, plan, zmp, spec.sole, ctx.com0,
-                         dict(state.values))
-    gen = COM_GENERATORS[pg.algorithm.com_generator].from_context(ctx)
-    com = gen.generate(problem)
-    return com, gen, problem, support_polygons(plan, tl, spec.sole, read_settings(state, p.period).margins)
+    steps = stages.footsteps(pg.ctx, pg.algorithm)
+    s1 = stages.stage1(steps, pg.algorithm)
+    margins = read_settings(state, pg.params.period).margins
+    return s1.com, s1.com_generator, s1.problem, support_polygons(steps.plan, steps.timeline, spec.sole, margins)
 
 
 def margins_from_file(f) -> np.ndarray:

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -11,6 +11,9 @@ from hwpg_cli.core.registry import NamedRegistry, Strategy
 from hwpg_cli.robot.robot_file import SoleSpec
 from hwpg_cli.steps.footsteps import StepPlan
 from hwpg_cli.steps.timeline import Timeline
+
+if TYPE_CHECKING:
+    from hwpg_cli.com.base import ComTrajectory
 
 
 @dataclass(frozen=True, eq=False)
@@ -29,6 +32,13 @@ class FootTrajectory:
     pitch: np.ndarray
     contact: np.ndarray
     extra: dict = field(default_factory=dict)
+
+    def rows(self, rows: int) -> FootTrajectory:
+        """The first ``rows`` samples (per-sample extras cut too; the others kept whole)."""
+        n = self.contact.shape[0]
+        extra = {k: ((v[0][:rows] if np.ndim(v[0]) >= 1 and np.shape(v[0])[0] == n else v[0]),) + tuple(v[1:])
+                 for k, v in self.extra.items()}
+        return FootTrajectory(self.position[:rows], self.yaw[:rows], self.pitch[:rows], self.contact[:rows], extra)
 
     def rotation(self) -> np.ndarray:
         """(N, 3, 3) orientation R_z(yaw)·R_y(pitch)."""
@@ -59,17 +69,30 @@ class FeetTrajectories:
     def side(self, side: str) -> FootTrajectory:
         return self.left if side == "left" else self.right
 
+    def rows(self, rows: int) -> FeetTrajectories:
+        """Both feet cut to their first ``rows`` samples (:meth:`FootTrajectory.rows`)."""
+        return FeetTrajectories(self.left.rows(rows), self.right.rows(rows))
+
 
 class FootTrajectoryGenerator(Strategy, Protocol):
     """Builds the sole trajectories.
 
     A generator whose feet depend on the CoM (a passive toe joint turns with the
-    CoM's acceleration) also defines ``with_com(feet, com, timeline) ->
-    FeetTrajectories``: the pipeline calls it after stage 1 and realizes the
-    posture on its result.
+    CoM's acceleration) is also a :class:`ComDependentFeet`: stage 1 calls its
+    ``with_com`` after the CoM, and the posture is realized on its result.
     """
 
     def generate(self, plan: StepPlan, timeline: Timeline, sole: SoleSpec) -> FeetTrajectories: ...
+
+
+@runtime_checkable
+class ComDependentFeet(Protocol):
+    """Feet that are finished once the stage-1 CoM is known."""
+
+    def with_com(self, feet: FeetTrajectories, com: ComTrajectory, plan: StepPlan,
+                 timeline: Timeline) -> FeetTrajectories:
+        """The final feet (rows) from the CoM-independent ones ``feet`` and the stage-1 CoM."""
+        ...
 
 
 #: strategy name → class; strategies add themselves when their module is imported

@@ -38,11 +38,12 @@ pitches are used.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
-from hwpg_cli.core.context import is_multibody
+from hwpg_cli.core.context import StageContext, is_multibody
+from hwpg_cli.errors import BadInput
 from hwpg_cli.feet.base import FeetTrajectories, register_foot_trajectory
 from hwpg_cli.feet.polynomial import MODULATION, PolynomialFeet, quintic_blend
 from hwpg_cli.language.registry import REGISTRY, Arg, parameter
@@ -260,7 +261,8 @@ class StepOverFeet:
             obstacle: the box.
             factors: ``:TimeDistributeParameters``.
             margin: ``:stepovermargin`` [m].
-            profiles: the feet's collision hulls by side (None: the sole rectangle, 0.1 m high).
+            profiles: the feet's collision hulls by side (None, for a point-mass robot: the sole
+                rectangle, 0.1 m high).
             pitches: ``:stepoverfootpitch`` [rad] (leading, trailing; a 0 trailing pitch: the default).
         """
         self.base = base
@@ -271,18 +273,23 @@ class StepOverFeet:
         self.pitches = pitches
 
     @classmethod
-    def from_context(cls, ctx) -> StepOverFeet:
+    def from_context(cls, ctx: StageContext) -> StepOverFeet:
         state = ctx.state
+        robot = ctx.robot
         profiles = None
-        if is_multibody(ctx.robot):
+        if is_multibody(robot):
             from hwpg_cli.planners.collision import foot_points
 
             try:
-                profiles = {s: FootProfile.from_points(foot_points(ctx.robot, s)) for s in ("left", "right")}
-            except (ValueError, RuntimeError, OSError):
-                profiles = None
-            if profiles and any(p.x.size == 0 for p in profiles.values()):
-                profiles = None
+                profiles = {s: FootProfile.from_points(foot_points(robot, s)) for s in ("left", "right")}
+            except (ValueError, RuntimeError, OSError) as exc:
+                why = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+                raise BadInput(f"stepping over an obstacle needs the feet's collision geometry, which cannot be "
+                               f"loaded from {robot.spec.urdf} ({why})") from None
+            empty = [s for s, p in profiles.items() if p.x.size == 0]
+            if empty:
+                raise BadInput(f"stepping over an obstacle needs the feet's collision geometry: {robot.spec.urdf} "
+                               f"has none on the last two joints of the {' and '.join(empty)} leg")
         pitch = state.values.get("stepoverfootpitch", (0.0, 0.0))
         return cls(PolynomialFeet(ctx.params.step_height, ctx.params.omega), obstacle_from_state(state),
                    time_distribution(state), float(state.values.get("stepovermargin", MARGIN_DEFAULT)), profiles,
@@ -292,16 +299,16 @@ class StepOverFeet:
         return self.profiles[side] if self.profiles else FootProfile.from_sole(sole)
 
     def swing_pitches(self, plan: StepPlan) -> tuple[float, float]:
-        """Pitch of the leading and trailing feet over the obstacle [rad]."""
-        if "step_over/foot_pitch" in plan.extra:
-            lead, trail = (float(v) for v in plan.extra["step_over/foot_pitch"][0][0])
-            return lead, trail
+        """Pitch of the leading and trailing feet over the obstacle [rad]: the planner's, else the script's."""
+        if plan.step_over is not None:
+            return plan.step_over.foot_pitch
         lead, trail = self.pitches
         return lead, trail if trail != 0.0 else default_trailing_pitch(self.obstacle, self.margin)
 
     def step_over_swings(self, plan: StepPlan) -> list[int]:
-        if "step_over/swings" in plan.extra:
-            return [int(i) for i in plan.extra["step_over/swings"][0][0]]
+        """The leading and trailing swings: the planner's, else the first two that cross the obstacle."""
+        if plan.step_over is not None:
+            return [plan.step_over.lead, plan.step_over.trail]
         return crossing_swings(plan, self.obstacle)[:2]
 
     def shape(self, st: Footstep, n: int, period: float, role: int, pitch: float, sole: SoleSpec) -> SwingShape:
@@ -315,16 +322,18 @@ class StepOverFeet:
                           self.profile(side_name(st.side), sole), self.APEX[role], rise_first=(role == 1))
 
     def generate(self, plan: StepPlan, timeline: Timeline, sole: SoleSpec) -> FeetTrajectories:
-        feet = self.base.generate(plan, timeline, sole)
+        base = self.base.generate(plan, timeline, sole)
         pitches = self.swing_pitches(plan)
         R = self.obstacle.rotation[:2, :2]
         origin = np.array([self.obstacle.x, self.obstacle.y])
+        out = {s: (base.side(s).position.copy(), base.side(s).pitch.copy()) for s in ("left", "right")}
         for role, i in enumerate(self.step_over_swings(plan)):
             st, ph = plan.steps[i], timeline.swings[i]
             sh = self.shape(st, ph.n_ss, timeline.period, role, pitches[role], sole)
-            f = feet.side(side_name(st.side))
+            position, pitch = out[side_name(st.side)]
             sl = slice(ph.ss, ph.end)
-            f.position[sl, :2] = origin + np.column_stack((sh.u, sh.v)) @ R.T
-            f.position[sl, 2] = sh.z
-            f.pitch[sl] = sh.pitch
-        return feet
+            position[sl, :2] = origin + np.column_stack((sh.u, sh.v)) @ R.T
+            position[sl, 2] = sh.z
+            pitch[sl] = sh.pitch
+        left, right = (replace(base.side(s), position=out[s][0], pitch=out[s][1]) for s in ("left", "right"))
+        return FeetTrajectories(left, right)

@@ -69,6 +69,7 @@ from dataclasses import dataclass
 import numpy as np
 
 import hwpg_cli.core  # noqa: F401  (registers :singlesupporttime, read here and by the polynomial feet)
+from hwpg_cli.com.base import ComTrajectory
 from hwpg_cli.core.algorithms import Algorithm, register_algorithm
 from hwpg_cli.errors import RobotFileError
 from hwpg_cli.feet.base import FeetTrajectories, FootTrajectory, register_foot_trajectory
@@ -307,10 +308,6 @@ class ToeFeet:
         self.step_height = step_height
         self.toe = toe
         self.mass = mass
-        self.plan: StepPlan | None = None
-        #: after :meth:`with_com`: first sample of each swing's toe phase, and θ over it
-        self.phases: list[int | None] = []
-        self.angles: list[np.ndarray | None] = []
 
     @classmethod
     def from_context(cls, ctx) -> ToeFeet:
@@ -319,15 +316,12 @@ class ToeFeet:
 
     def generate(self, plan: StepPlan, timeline: Timeline, sole: SoleSpec) -> FeetTrajectories:
         """The feet with flat supports (θ = 0): :meth:`with_com` turns them on their toes."""
-        self.plan = plan
         n = len(plan.steps)
         return self._build(plan, timeline, [None] * n, [None] * n)
 
-    def with_com(self, feet: FeetTrajectories, com, timeline: Timeline) -> FeetTrajectories:
+    def with_com(self, feet: FeetTrajectories, com: ComTrajectory, plan: StepPlan,
+                 timeline: Timeline) -> FeetTrajectories:
         """The feet of the toe gait for the stage-1 CoM ``com`` (a ComTrajectory of ``rows`` samples)."""
-        plan = self.plan
-        if plan is None:
-            raise RuntimeError("ToeFeet.with_com before generate")  # the pipeline's order, not the user's input
         rows = com.position.shape[0]
         zmp = com.zmp_reference
         phases = toe_phases(plan, timeline, zmp, self.toe)
@@ -344,9 +338,7 @@ class ToeFeet:
             # the toe's own centre of pressure is on the toe: the lever is at most the toe's length
             lever = np.clip(along(st.support, zmp[k0:ph.end]) - self.toe.position, 0.0, self.toe.length)
             angles.append(toe_angle(acc, lever, self.mass, self.toe, timeline.period, hold=lift - ph.end))
-        self.phases, self.angles = phases, angles
-        out = self._build(plan, timeline, phases, angles)
-        return FeetTrajectories(_cut(out.left, rows), _cut(out.right, rows))
+        return self._build(plan, timeline, phases, angles).rows(rows)
 
     # -- geometry ---------------------------------------------------------------------------
     def _build(self, plan: StepPlan, timeline: Timeline, phases, angles) -> FeetTrajectories:
@@ -436,12 +428,6 @@ class ToeFeet:
 def _hermite_velocity(s: np.ndarray) -> np.ndarray:
     """s − 6s³ + 8s⁴ − 3s⁵: unit slope at 0, zero value at 0 and 1, zero slope and curvature at 1."""
     return s * (1.0 + s * s * (-6.0 + s * (8.0 - 3.0 * s)))
-
-
-def _cut(f: FootTrajectory, rows: int) -> FootTrajectory:
-    extra = {k: (v[0][:rows] if v[0].shape[0] == f.contact.shape[0] else v[0], v[1], v[2])
-             for k, v in f.extra.items()}
-    return FootTrajectory(f.position[:rows], f.yaw[:rows], f.pitch[:rows], f.contact[:rows], extra)
 
 
 register_algorithm(Algorithm(

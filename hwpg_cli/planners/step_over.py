@@ -52,18 +52,19 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from hwpg_cli.core import stages
+from hwpg_cli.core.algorithms import ALGORITHMS
 from hwpg_cli.core.context import is_multibody
-from hwpg_cli.errors import BadInput, PlanRejected
-from hwpg_cli.feet.base import FeetTrajectories, FootTrajectory
+from hwpg_cli.core.stages import References
+from hwpg_cli.errors import BadInput, OutOfReach, PlanRejected
 from hwpg_cli.feet.step_over import MARGIN_DEFAULT, FootProfile, default_trailing_pitch
 from hwpg_cli.feet.step_over import NAME as FEET_NAME
 from hwpg_cli.language.registry import REGISTRY, Arg, parameter
 from hwpg_cli.planners.obstacle import HANDLER, obstacle_datasets, obstacle_from_state
 from hwpg_cli.posture.step_over import NAME as POSTURE_NAME
 from hwpg_cli.steps.base import register_step_planner
-from hwpg_cli.steps.footsteps import LEFT, RIGHT, RelativeStep, StepPlan
+from hwpg_cli.steps.footsteps import LEFT, RIGHT, RelativeStep, StepOverDesign, StepPlan
 from hwpg_cli.steps.step_stack import build_step_plan, relative_steps
-from hwpg_cli.steps.timeline import build_timeline
 
 parameter("stepovertiming", Arg("tss", float, "s", positive=True, maximum=60.0),
           Arg("tds", float, "s", positive=True, maximum=60.0), default=(1.5, 0.04), handler=HANDLER,
@@ -187,7 +188,8 @@ class StepOverPlanner:
         self.verdicts: list[Verdict] = []
         self.seconds = 0.0
         self._distance = None
-        self._walks: dict = {}
+        self._walks: dict[int, tuple[StepPlan, References]] = {}
+        self.algorithm = ALGORITHMS[ctx.params.algorithm]
         self._layouts: dict = {}
 
     @classmethod
@@ -255,46 +257,31 @@ class StepOverPlanner:
                                f"{self.ctx.robot.spec.urdf} ({why})") from None
         return self._feet, self._realizer, self._distance
 
-    def _walk(self, lay: Layout):
-        """Timeline, ZMP reference and feet of a layout (they do not depend on the CoM height), cached."""
+    def _walk(self, lay: Layout) -> tuple[StepPlan, References]:
+        """The plan of a layout and its ZMP reference and feet (they do not depend on the CoM height), cached."""
         key = id(lay)  # layouts are cached per step length, so their ids are stable
         if key not in self._walks:
-            from hwpg_cli.core.algorithms import ALGORITHMS
-            from hwpg_cli.zmp.base import ZMP_REFERENCES
-
-            ctx = self.ctx
-            p = ctx.params
-            plan = replace(lay.plan, extra=self.design_datasets(lay))
-            tl = build_timeline(plan, p.period, p.preview_time, p.tds)
-            zmp = ZMP_REFERENCES[ALGORITHMS[p.algorithm].zmp_reference].from_context(ctx).generate(plan, tl)
-            feet = self._strategies()[0].generate(plan, tl, ctx.robot.spec.sole)
-            rows = tl.rows
-            feet = FeetTrajectories(*(FootTrajectory(f.position[:rows], f.yaw[:rows], f.pitch[:rows],
-                                                     f.contact[:rows]) for f in (feet.left, feet.right)))
-            self._walks[key] = (plan, tl, zmp, feet)
+            plan = replace(lay.plan, step_over=self.design(lay), extra=self.design_datasets(lay))
+            steps = stages.steps_of(self.ctx, self.algorithm, plan, FEET_NAME, POSTURE_NAME)
+            self._walks[key] = (plan, stages.references(steps, self.algorithm, feet_generator=self._strategies()[0]))
         return self._walks[key]
 
     def evaluate(self, lay: Layout, zc: float, L: float) -> tuple[Verdict, np.ndarray | None]:
         """Stage 1 of the walk at CoM height ``zc`` and the four criteria: (verdict, realized q or None)."""
-        from hwpg_cli.com.base import COM_GENERATORS, ComProblem
-        from hwpg_cli.com.preview import GRAVITY, CartTable
-        from hwpg_cli.core.algorithms import ALGORITHMS
         from hwpg_cli.planners.collision import self_collision
 
         ctx = replace(self.ctx, com0=np.array([self.ctx.com0[0], self.ctx.com0[1], zc]))
-        p, robot = ctx.params, ctx.robot
-        plan, tl, zmp, feet = self._walk(lay)
+        robot = ctx.robot
+        assert is_multibody(robot)  # (the constructor refuses a point mass)
+        plan, refs = self._walk(lay)
+        steps = stages.steps_of(ctx, self.algorithm, plan, FEET_NAME, POSTURE_NAME)
+        tl, time, rows = steps.timeline, steps.time, steps.timeline.rows
         _, realizer, distance = self._strategies()
-        rows = tl.rows
-        time = (np.arange(rows) + 1) * p.period
-        problem = ComProblem(CartTable(p.period, zc, GRAVITY), tl, plan, zmp, robot.spec.sole, ctx.com0,
-                             dict(ctx.state.values))
-        com = COM_GENERATORS[ALGORITHMS[p.algorithm].com_generator].from_context(ctx).generate(problem)
+        s1 = stages.stage1(steps, self.algorithm, refs)
         try:
-            q = realizer.realize(com.position, com.yaw, feet, time).q
-        except PlanRejected as exc:
-            # (waist_bound says "out of reach" for a foot beyond the leg, else names a joint limit)
-            return Verdict(zc, L, 0, str(exc), stretched="out of reach" in str(exc)), None
+            q = stages.realization(steps, s1.com, s1.feet, realizer).q
+        except PlanRejected as exc:  # a foot beyond its leg, or a joint limit
+            return Verdict(zc, L, 0, str(exc), stretched=isinstance(exc, OutOfReach)), None
         # knee bend over the whole walk
         bend = np.full(rows, np.inf)
         for side in ("left", "right"):
@@ -321,6 +308,10 @@ class StepOverPlanner:
                            slack=d_self - SELF_COLLISION_MIN, clearance=dist), None
         return Verdict(zc, L, None, f"clearance {dist * 1e3:.1f} mm ({geom} at t = {time[a + kw]:.2f} s)",
                        clearance=dist), q
+
+    def design(self, lay: Layout) -> StepOverDesign:
+        """What the later stages read from the planner: the swings over the obstacle and the feet's pitch."""
+        return StepOverDesign(lay.lead, lay.trail, self.pitches)
 
     def design_datasets(self, lay: Layout) -> dict:
         return {"step_over/swings": (np.array([[lay.lead, lay.trail]]), "", ""),
@@ -373,7 +364,7 @@ class StepOverPlanner:
                  "step_over/clearance": (np.array([v.clearance]), "m", "world"),
                  "step_over/margin": (np.array([self.margin]), "m", ""),
                  "step_over/search": (self.search_table(), "m, m, ", "")}
-        return replace(lay.plan, com_height=v.com_height, extra=extra)
+        return replace(lay.plan, com_height=v.com_height, step_over=self.design(lay), extra=extra)
 
     def search_table(self) -> np.ndarray:
         """(candidates, 3): CoM height [m], step length [m], criterion code (0 passed, 1 + index in CRITERIA)."""

@@ -21,10 +21,11 @@ ground that starts before the obstacle's front face and ends past its back face.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
-from hwpg_cli.errors import PlanRejected
+from hwpg_cli.errors import JointLimitExceeded
 from hwpg_cli.feet.base import FeetTrajectories
 from hwpg_cli.feet.polynomial import quintic_blend
 from hwpg_cli.language.registry import Arg, parameter
@@ -155,18 +156,20 @@ class StepOverUpperBody(WaistBoundRealization):
             posture = super().realize(com, com_yaw, feet, time)
         finally:
             self._psi = None
+        q = posture.q.copy()  # (the realized posture stays as it was)
         if self.torso_yaw is not None:
-            posture.q[:, self.torso_yaw] = self.q_ref[self.torso_yaw] - psi
-        self.arm_swing(posture.q, posture.q[:, :3], com_yaw, feet)
-        self.check_limits(posture.q, time)
-        return posture
+            q[:, self.torso_yaw] = self.q_ref[self.torso_yaw] - psi
+        self.arm_swing(q, q[:, :3], com_yaw, feet)
+        self.check_limits(q, time)
+        return replace(posture, q=q)
 
     def check_limits(self, q: np.ndarray, time: np.ndarray) -> None:
         try:
             super().check_limits(q, time)
-        except PlanRejected as exc:
+        except JointLimitExceeded as exc:
             hip_yaws = {self.robot.legs[s].joint_names[0] for s in SIDES}
-            if self.waist_yaw and any(f"joint {name} " in str(exc) for name in hip_yaws):
-                raise PlanRejected(f"{exc}; the waist yaw of the step over (:stepoverwaistyaw "
-                                   f"{math.degrees(self.waist_yaw):g}) turns the hips: lower it") from None
+            if self.waist_yaw and exc.joint in hip_yaws:
+                raise JointLimitExceeded(f"{exc}; the waist yaw of the step over (:stepoverwaistyaw "
+                                         f"{math.degrees(self.waist_yaw):g}) turns the hips: lower it",
+                                         exc.joint) from None
             raise

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from hwpg_cli.errors import PlanRejected
+from hwpg_cli.errors import JointLimitExceeded, OutOfReach
 from hwpg_cli.feet.base import FeetTrajectories
 from hwpg_cli.posture.arm_swing import arm_swing_angles
 from hwpg_cli.posture.base import Posture, register_posture_realizer
@@ -120,10 +120,10 @@ class WaistBoundRealization:
                 if not res.reachable.all():
                     k = int(np.argmin(res.reachable))
                     length = self.legs[side].thigh + self.legs[side].shank
-                    raise PlanRejected(
+                    raise OutOfReach(
                         f"the {side} foot is out of reach at t = {time[k]:.3f} s: hip–ankle distance "
                         f"{res_reach[k] * length:.5f} m, {res_reach[k] * 100:.2f} % of the leg length {length:.5f} m "
-                        "(lower :comheight, shorten the steps, or check the step sequence)")
+                        "(lower :comheight, shorten the steps, or check the step sequence)", side)
             q[:, self.robot.legs[side].q_idx] = res_q
             reach[:, i] = res_reach
         if self.arm_gain and self.robot.arm_swing is not None:
@@ -143,9 +143,9 @@ class WaistBoundRealization:
         res = solve_leg_ik_numeric(chain, base_pos, base_rot, pos, rot)
         if not res.converged.all():
             k = int(np.argmin(res.converged))
-            raise PlanRejected(f"the {side} foot is out of reach at t = {time[k]:.3f} s: "
-                               f"{why_unreachable(chain, res, k)} (lower :comheight, shorten the steps, or check "
-                               "the step sequence)")
+            raise OutOfReach(f"the {side} foot is out of reach at t = {time[k]:.3f} s: "
+                             f"{why_unreachable(chain, res, k)} (lower :comheight, shorten the steps, or check "
+                             "the step sequence)", side)
         return res.q, res.reach
 
     def moving_joints(self) -> list[int]:
@@ -167,9 +167,9 @@ class WaistBoundRealization:
             name = model.names[_joint_of_q(model, idx[j])]
             which = "lower" if below[k, j] > above[k, j] else "upper"
             limit = lo[j] if which == "lower" else hi[j]
-            raise PlanRejected(
+            raise JointLimitExceeded(
                 f"joint {name} exceeds its {which} limit at t = {time[k]:.3f} s: {q[k, idx[j]]:.4f} rad against "
-                f"{limit:.4f} rad (by {worst[k, j]:.4f} rad)")
+                f"{limit:.4f} rad (by {worst[k, j]:.4f} rad)", name)
 
 
 def _joint_of_q(model, iq: int) -> int:

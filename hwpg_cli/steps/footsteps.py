@@ -86,6 +86,20 @@ class Footstep:
 
 
 @dataclass(frozen=True)
+class StepOverDesign:
+    """What the step-over planner decided for the later stages.
+
+    Attributes:
+        lead, trail: indices of the leading and the trailing swing over the obstacle.
+        foot_pitch: pitch of the leading and the trailing foot over it [rad].
+    """
+
+    lead: int
+    trail: int
+    foot_pitch: tuple[float, float]
+
+
+@dataclass(frozen=True)
 class StepPlan:
     """The whole walk in absolute terms.
 
@@ -95,7 +109,8 @@ class StepPlan:
         first_support: the foot that supports first (+1 left, −1 right).
         steps: the swings in order.
         com_height: a CoM height chosen by the planner [m] (None: the script's).
-        extra: planner data to store in the file, dataset path → (array, units, frame).
+        step_over: the step-over planner's design (None for other planners).
+        extra: planner datasets for the trajectory file only, dataset path → (array, units, frame).
     """
 
     left0: Pose2D
@@ -104,6 +119,7 @@ class StepPlan:
     first_support: int
     steps: tuple[Footstep, ...]
     com_height: float | None = None
+    step_over: StepOverDesign | None = None
     extra: dict = field(default_factory=dict)
 
     def initial(self, side: int) -> Pose2D:
