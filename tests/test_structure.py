@@ -31,7 +31,6 @@ ALLOWED: frozenset[str] = frozenset({
     "hwpg_cli/simulate/plan_input.py::load_plan",
     "hwpg_cli/simulate/replay.py::_run",
     "hwpg_cli/simulate/urdf.py::merge_fixed_links",
-    "benchmarks/pbw_speed.py::child",
 })
 
 
