@@ -12,6 +12,7 @@ import importlib.metadata
 
 BUILTIN = (
     "hwpg_cli.core",                    # :samplingperiod, :SetAlgoForZmpTrajectory, timing: the core parameters
+    "hwpg_cli.robot.script_robot",      # :robot, the robot a script is written for (read by hwpg plan)
     "hwpg_cli.steps.step_stack",        # :stepseq, :arc, … → footsteps (walk modes 0, 5)
     "hwpg_cli.zmp.kajita",              # ZMP reference: Kajita heuristic
     "hwpg_cli.feet.polynomial",         # feet: quintic / quartic polynomials

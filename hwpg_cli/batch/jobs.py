@@ -44,6 +44,7 @@ class JobResult:
         details: lines printed after the message (the failed checks).
         simulation: the replay's verdict, ``stood`` or ``fell at … s (…)`` ("" when not simulated).
         worker: which process ran the job (``host:pid``).
+        robot: the robot's name (``--robot``, else the script's ``:robot``; "" for replays and failures).
     """
 
     script: str
@@ -58,6 +59,7 @@ class JobResult:
     details: tuple[str, ...] = ()
     simulation: str = ""
     worker: str = ""
+    robot: str = ""  # the robot planned on (plans only)
 
 
 VERDICTS = {EXIT_OK: "ok", EXIT_BAD_INPUT: "bad input", EXIT_REJECTED: "rejected", EXIT_RUNTIME: "error"}

@@ -34,6 +34,7 @@ def _validation(r: JobResult) -> str:
 #: table column → (cell of a result, shown only when some result has it)
 COLUMNS: dict[str, tuple[Callable[[JobResult], str], Callable[[JobResult], bool] | None]] = {
     "script": (lambda r: os.path.basename(r.script), None),
+    "robot": (lambda r: r.robot or "-", lambda r: bool(r.robot)),
     "values": (lambda r: r.label or "-", None),
     "exit": (lambda r: str(r.exit_code), None),
     "verdict": (lambda r: r.verdict, None),
@@ -52,7 +53,7 @@ def summary_table(results: list[JobResult]) -> str:
     return "\n".join("  ".join(c.ljust(w) for c, w in zip(row, widths)).rstrip() for row in rows)
 
 
-SUMMARY_FIELDS = ("script", "output", "label", "exit_code", "verdict", "duration", "samples", "validation",
+SUMMARY_FIELDS = ("script", "robot", "output", "label", "exit_code", "verdict", "duration", "samples", "validation",
                   "simulation", "worker", "message")
 
 

@@ -18,7 +18,7 @@ import threading
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -105,6 +105,7 @@ class PlanWork:
     spec: Any  # RobotSpec, read once by the client
     options: PlanOptions = PlanOptions()
     noun: str = "plans"
+    specs: dict[str, Any] = field(default_factory=dict)  # script -> its RobotSpec (its :robot), if not spec
 
     def prepare(self, job: Job) -> Task:
         from hwpg_cli.language.parser import read_script
@@ -113,22 +114,28 @@ class PlanWork:
         return Task(job, text.encode())
 
     def __call__(self, task: Task) -> Outcome:
-        return _guarded(task.job, lambda: self._plan(task))
+        outcome = _guarded(task.job, lambda: self._plan(task))
+        if not outcome.result.robot:  # a failed plan's row names its robot too
+            spec = self.specs.get(task.job.script, self.spec)
+            outcome = replace(outcome, result=replace(outcome.result, robot=spec.name))
+        return outcome
 
     def _plan(self, task: Task) -> Outcome:
         from hwpg_cli.planning import plan_text
 
         job, t0 = task.job, time.perf_counter()
+        spec = self.specs.get(job.script, self.spec)
         with scratch() as d:
             out = d / "plan.h5"
-            result, line = plan_text(job.script, task.source.decode(), out, self.spec, job.overrides,
-                                     _cached_robot(self.spec), self.options, shown=Path(job.output))
-            _remember_robot(self.spec, getattr(result, "robot", None))
+            result, line = plan_text(job.script, task.source.decode(), out, spec, job.overrides,
+                                     _cached_robot(spec), self.options, shown=Path(job.output))
+            _remember_robot(spec, getattr(result, "robot", None))
             contents = out.read_bytes()
         first, *rest = line.split("\n")
         verdict_line = rest[0].removeprefix("validation: ") if rest else ""
         row = JobResult(job.script, job.output, job.label, EXIT_OK, "ok", time.perf_counter() - t0,
-                        int(result.time.shape[0]), first, verdict_line, tuple(rest), worker=worker_name())
+                        int(result.time.shape[0]), first, verdict_line, tuple(rest), worker=worker_name(),
+                        robot=spec.name)
         return Outcome(row, contents)
 
 

@@ -42,6 +42,7 @@ def export(file: Path, fmt: str, output: Path | None, optionaldata: bool, limbs:
 
     Prints the paths written, one per line.
     """
+    from hwpg_cli.io.output_folders import prepare_output_dir, prepare_output_file
     from hwpg_cli.io.trajectory_file import open_trajectory
 
     with open_trajectory(file) as f:
@@ -51,12 +52,16 @@ def export(file: Path, fmt: str, output: Path | None, optionaldata: bool, limbs:
             prefix = output if output is not None else Path(file.stem)
             if prefix.is_dir():
                 prefix = prefix / file.stem
+            prepare_output_file(prefix)
             names = tuple(x.strip() for x in limbs.split(","))
             paths = export_hrpsys(f, prefix, optionaldata=optionaldata, limbs=names)
         else:
             from hwpg_cli.io.export_csv import export_csv
 
-            paths = export_csv(f, output if output is not None else Path(f"{file.stem}_csv"))
+            folder = output if output is not None else Path(f"{file.stem}_csv")
+            if str(folder.parent) not in ("", "."):
+                prepare_output_dir(folder.parent)  # export_csv creates the last folder itself
+            paths = export_csv(f, folder)
     if not quiet:
         for p in paths:
             click.echo(str(p))

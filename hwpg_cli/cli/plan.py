@@ -29,8 +29,9 @@ PLAN_EPILOG = (
 @click.option("-o", "--output", default=None,
               help="Output file, or an existing folder (a path ending in / is always a folder). "
                    "Default: ./<script stem>.h5")
-@click.option("-r", "--robot", default="talos", show_default=True,
-              help="Robot: a built-in name (talos, hrp2-lipm) or a path to a robot .toml file.")
+@click.option("-r", "--robot", default=None,
+              help="Robot: a built-in name (talos, hrp2-lipm) or a path to a robot .toml file "
+                   "[default: the script's :robot, else talos].")
 @click.option("-s", "--set", "overrides", multiple=True, metavar="NAME=VALUE",
               help="Set a parameter after the script, e.g. --set stepheight=0.05 (repeatable).")
 @click.option("--sweep", "sweeps", multiple=True, metavar="NAME=A:B:STEP|NAME=V1,V2",
@@ -45,7 +46,7 @@ PLAN_EPILOG = (
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing on success.")
 @click.option("-v", "--verbose", is_flag=True, help="Print every validation check, not only the failed ones.")
 @click.option("--debug", is_flag=True, hidden=True)
-def plan(scripts: tuple[Path, ...], output: str | None, robot: str, overrides: tuple[str, ...],
+def plan(scripts: tuple[Path, ...], output: str | None, robot: str | None, overrides: tuple[str, ...],
          sweeps: tuple[str, ...], jobs: int | None, fail_fast: bool, keep_going: bool, summary_path: Path | None,
          scheduler: str | None, simulate: bool, strict: bool, no_validate: bool, quiet: bool, verbose: bool,
          debug: bool) -> None:
@@ -56,13 +57,15 @@ def plan(scripts: tuple[Path, ...], output: str | None, robot: str, overrides: t
     swing), multibody ZMP, second preview stage, corrected posture.
     """
     from hwpg_cli.batch import make_jobs
+    from hwpg_cli.io.output_folders import prepare_output_dir, prepare_output_file
 
-    check_batch_options(fail_fast, keep_going, summary_path)
     many = len(scripts) > 1 or bool(sweeps)
-    folder = output is not None and (output.endswith(os.sep) or Path(output).is_dir())
-    if output is not None and (many or output.endswith(os.sep)) and not Path(output).is_dir():
-        what = "for several plans" if many else "since a path ending in / names a folder"
-        raise OptionError(f"-o {output}: no such folder (expected an existing folder {what})")
+    folder = output is not None and (output.endswith(os.sep) or Path(output).is_dir() or many)
+    if output is not None and folder:
+        prepare_output_dir(Path(output))  # several plans, or a path ending in /: a folder, created if missing
+    if summary_path is not None:
+        prepare_output_file(summary_path, "--summary")
+    check_batch_options(fail_fast, keep_going, summary_path)
     single = Path(output) if output is not None and not folder else None
     outdir = Path(output) if output is not None and folder else None
     if strict and no_validate:
@@ -72,19 +75,20 @@ def plan(scripts: tuple[Path, ...], output: str | None, robot: str, overrides: t
     from hwpg_cli.io.atomic import check_output_path
 
     for job in job_list:
-        check_output_path(Path(job.output))
-    from hwpg_cli.robot.robot_file import load_robot_spec
+        check_output_path(prepare_output_file(Path(job.output)))
+    from hwpg_cli.robot.script_robot import robots_of_scripts
 
-    spec = load_robot_spec(robot)  # a bad --robot is one error, not one per job
+    spec, specs = robots_of_scripts([job.script for job in job_list], robot)  # --robot, else each :robot
     if len(job_list) == 1 and summary_path is None and scheduler is None and not simulate:
-        _, line = plan_one(Path(job_list[0].script), Path(job_list[0].output), spec, job_list[0].overrides,
+        first = job_list[0]
+        _, line = plan_one(Path(first.script), Path(first.output), specs.get(first.script, spec), first.overrides,
                            options=options)
         if not quiet:
             click.echo(line)
         return
     from hwpg_cli.batch.work import PlanWork, SweepWork, Work
 
-    plan_work = PlanWork(spec, options)
+    plan_work = PlanWork(spec, options, specs=specs)
     work: Work = plan_work
     if simulate:
         from hwpg_cli.simulate.replay import ReplayOptions

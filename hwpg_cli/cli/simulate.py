@@ -61,7 +61,15 @@ def simulate(trajectories: tuple[Path, ...], output: Path | None, gui: bool, fra
     1 ms step, bounded by the URDF's effort limits. The result table goes to
     stdout; the measurements go to the /simulation group.
     """
+    from hwpg_cli.io.output_folders import prepare_output_dir, prepare_output_file
     from hwpg_cli.simulate.run import Pictures, simulate_file
+
+    if output is not None:
+        prepare_output_file(output)
+    if gif is not None:
+        prepare_output_file(gif, "--gif")
+    if frames_dir is not None:
+        prepare_output_dir(frames_dir, "--frames")
 
     options = ReplayOptions(dt=dt, friction=friction, settle=settle, kp=kp, kd=kd,
                             solver_iterations=solver_iterations, feet=feet, gui=gui)
