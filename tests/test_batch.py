@@ -98,10 +98,11 @@ def test_bad_batch_options_exit_2(scripts, args, message):
     assert list(out.iterdir()) == []
 
 
-def test_several_scripts_need_an_existing_folder(scripts, tmp_path):
+def test_several_scripts_create_their_folder(scripts, tmp_path):
     d, _ = scripts
-    r = run_hwpg("plan", d / "a.txt", d / "b.txt", "-o", tmp_path / "nope")
-    assert r.returncode == 2 and "no such folder" in r.stderr
+    r = run_hwpg("plan", d / "a.txt", d / "b.txt", "-o", tmp_path / "new" / "plans", "--no-validate")
+    assert r.returncode == 0, r.stderr
+    assert sorted(p.name for p in (tmp_path / "new" / "plans").iterdir()) == ["a.h5", "b.h5"]
 
 
 def _datasets(path):

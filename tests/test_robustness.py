@@ -63,7 +63,7 @@ def test_output_path_that_is_a_directory(tmp_path):
     r = run_hwpg("plan", "commands/talos-listing1.txt", "-o", tmp_path / "x.h5" / "")
     assert r.returncode == 0
     r = run_hwpg("plan", "commands/talos-listing1.txt", "-o", tmp_path / "missing" / "w.h5")
-    assert r.returncode == 2 and "does not exist" in r.stderr
+    assert r.returncode == 0 and (tmp_path / "missing" / "w.h5").is_file()  # missing folders are created
 
 
 def test_unwritable_folder(tmp_path):

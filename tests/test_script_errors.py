@@ -266,7 +266,7 @@ SCRIPT_CASES = [
          "one walk per script"),
     case("arc-before-support-foot", "»:arc 0.0 0.5 30 1\n:finish\n", ":arc before any support foot"),
     case("walk-without-swing", "»:supportfoot 1\n:finish\n", "no swing"),
-    case("supportfoot-zero", ":supportfoot »0\n:lastsupport\n:finish\n", ":supportfoot 0"),
+    case("supportfoot-zero", ":supportfoot »0\n:lastsupport\n:finish\n", "0 is out of range (expected -1 or 1)"),
     case("first-step-y-zero", ":stepseq 0.0 »0.0 0.0 0.0 0.17 0.0\n", "y = 0"),
     case("steps-do-not-alternate-line3", NOT_ALTERNATING, "alternate"),
     # layout: commands over several lines, comments, line endings
@@ -380,12 +380,7 @@ def _target_is_directory(folder: Path) -> str:
 
 
 OUTPUT_CASES = [
-    # -o into a folder that does not exist: nothing is created
-    pytest.param(CliCase("output-folder-missing", _with_script(lambda f: str(f / "missing" / "walk.h5"))),
-                 id="output-folder-missing"),
-    # -o missing/ names a folder: it must not become a file called "missing"
-    pytest.param(CliCase("output-folder-missing-trailing-slash", _with_script(lambda f: str(f / "missing") + "/")),
-                 id="output-folder-missing-trailing-slash"),
+    # (a missing output folder is created: tests/test_output_folders.py)
     pytest.param(CliCase("output-parent-is-a-file", _with_script(_parent_is_file)), id="output-parent-is-a-file"),
     # -o out with one script writes out/walk.h5; here that path is itself a directory
     pytest.param(CliCase("output-file-is-a-directory", _with_script(_target_is_directory)),
@@ -402,8 +397,6 @@ def test_output_path_error(ran: dict[str, Ran], c: CliCase) -> None:
     f = r.folder
     files = sorted(str(p.relative_to(f)) for p in f.rglob("*"))
     expected = {
-        "output-folder-missing": ["walk.txt"],
-        "output-folder-missing-trailing-slash": ["walk.txt"],
         "output-parent-is-a-file": ["notes.txt", "walk.txt"],
         "output-file-is-a-directory": ["out", "out/walk.h5", "walk.txt"],
     }[c.id]

@@ -21,13 +21,14 @@ def prepare_output_dir(folder: Path, option: str = "-o") -> Path:
     """
     folder = Path(folder)
     if folder.exists() and not folder.is_dir():
-        raise BadInput(f"{option} {folder}: exists and is not a folder")
+        raise BadInput(f"{option} {folder}: exists and is not a folder (expected a folder, or a path to create one)")
     try:
         folder.mkdir(parents=True, exist_ok=True)
     except FileExistsError:
-        raise BadInput(f"{option} {folder}: a part of the path is a file, not a folder") from None
+        raise BadInput(f"{option} {folder}: a part of the path is a file, not a folder (expected folders)") from None
     except OSError as exc:
-        raise BadInput(f"{option} {folder}: cannot create the folder ({exc.strerror or exc})") from None
+        raise BadInput(f"{option} {folder}: cannot create the folder ({exc.strerror or exc}; expected a path "
+                       "where you can create folders)") from None
     return folder
 
 

@@ -31,6 +31,7 @@ class Arg:
         positive: the value must be > 0.
         choices: allowed strings (for ``str``), or a callable returning them
             (strategy names known only once every plugin has registered).
+        one_of: the allowed values of an ``int`` (e.g. a side: -1 or 1), or None.
     """
 
     name: str
@@ -40,6 +41,7 @@ class Arg:
     maximum: float | None = None
     positive: bool = False
     choices: Sequence[str] | Callable[[], Sequence[str]] | None = None
+    one_of: tuple[int, ...] | None = None
 
     def describe(self) -> str:
         unit = f" [{self.units}]" if self.units else ""
@@ -49,6 +51,8 @@ class Arg:
         if self.kind is str:
             ch = self.choices() if callable(self.choices) else self.choices
             return "one of " + ", ".join(ch) if ch else "a word"
+        if self.one_of is not None:
+            return " or ".join(str(v) for v in self.one_of) + (f" [{self.units}]" if self.units else "")
         what = "an integer" if self.kind is int else "a number"
         if self.positive:
             what += " > 0"
@@ -79,7 +83,8 @@ class Arg:
         if not math.isfinite(value):
             raise tok.loc.error(f"{where}: {text} is not finite (expected {self.expected()})")
         if (self.positive and value <= 0) or (self.minimum is not None and value < self.minimum) or (
-                self.maximum is not None and value > self.maximum):
+                self.maximum is not None and value > self.maximum) or (
+                self.one_of is not None and value not in self.one_of):
             raise tok.loc.error(f"{where}: {text} is out of range (expected {self.expected()})")
         return value
 

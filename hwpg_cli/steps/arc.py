@@ -33,11 +33,9 @@ def arc_steps(x: float, y: float, alpha: float, foot: int, *, previous: list[Rel
     R = math.hypot(x, y)
     if half_spacing >= R:
         raise loc.error(f":arc radius {R:g} m is not larger than half the feet spacing {half_spacing:g} m "
-                        "(expected a centre farther away)")
-    if alpha <= 0:
-        raise loc.error(f":arc angle {alpha:g} (expected a turning angle > 0 deg)")
-    if foot == 0:
-        raise loc.error(":arc foot 0 (expected -1 to place the right foot first or 1 for the left foot)")
+                        "(expected a centre farther away; to turn on the spot, use :stepseq steps with a yaw, "
+                        f"e.g. :stepseq 0.0 {2 * half_spacing:g} 20.0)")
+    # alpha > 0 and foot = ±1: the command's schema checked them
     support = -1 if previous[-1].y < 0 else 1
     if foot != -support:
         raise loc.error(f":arc foot {foot}: the {'left' if foot == 1 else 'right'} foot is supporting "

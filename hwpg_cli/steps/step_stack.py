@@ -49,7 +49,8 @@ def _apply_walkmode(state: ScriptState, values: tuple, loc: Location) -> None:
 
 REGISTRY.register(CommandSpec(
     name="walkmode", args=(Arg("mode", int, minimum=0),), default=(0,), apply=_apply_walkmode,
-    help="how :stepseq is read: 0 = x y θ per step, 5 = x y θ tss tds per step"), HANDLER)
+    help="the walk: 0 = :stepseq x y θ per step, 2 = stepping over :obstacleparameters (x y θ), 5 = :stepseq x y "
+         "θ tss tds per step; other modes are refused"), HANDLER)
 
 _TRIPLET = (Arg("x", float, "m"), Arg("y", float, "m"), Arg("theta", float, "deg"))
 _QUINTUPLET = _TRIPLET + (Arg("tss", float, "s", positive=True), Arg("tds", float, "s", positive=True))
@@ -82,20 +83,16 @@ REGISTRY.register(CommandSpec(
     name="stepseq", args=_TRIPLET, repeat=True, group_schema=_stepseq_schema, apply=_apply_stepseq,
     help="a whole walk: the first step moves the ZMP onto the first support (sign of y picks it), "
          "each later one is a swing, in the new support's frame"), HANDLER)
-def _apply_supportfoot(state: ScriptState, values: tuple, loc: Location) -> None:
-    if values[0] == 0:
-        raise loc.error(":supportfoot 0 (expected 1 for the left foot or -1 for the right foot)")
-    _apply_step("supportfoot")(state, values, loc)
-
-
 REGISTRY.register(CommandSpec(
-    name="supportfoot", args=(Arg("side", int, minimum=-1, maximum=1),), apply=_apply_supportfoot,
+    name="supportfoot", args=(Arg("side", int, one_of=(-1, 1)),), apply=_apply_step("supportfoot"),
     help="start a walk on support foot side (1 left, -1 right): the ZMP moves onto it"), HANDLER)
 REGISTRY.register(CommandSpec(
-    name="arc", args=(Arg("x", float, "m"), Arg("y", float, "m"), Arg("alpha", float, "deg"),
-                      Arg("foot", int, minimum=-1, maximum=1)),
+    name="arc", args=(Arg("x", float, "m"), Arg("y", float, "m"), Arg("alpha", float, "deg", positive=True),
+                      Arg("foot", int, one_of=(-1, 1))),
     apply=_apply_step("arc"),
-    help="walk along an arc centred at (x, y) through alpha degrees, starting on support foot (1 left, -1 right)"),
+    help="walk along an arc of radius R = √(x² + y²) (> half the feet spacing; centre on the left for y > 0, on "
+         "the right for y < 0) through alpha degrees, in steps of 0.15 m; foot: the free foot, placed first "
+         "(-1 right, 1 left); to turn on the spot use :stepseq steps with a yaw"),
     HANDLER)
 _STEPS = (Arg("x", float, "m"), Arg("dy", float, "m"), Arg("theta", float, "deg"))
 
