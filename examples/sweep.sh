@@ -7,6 +7,8 @@
 #   examples/sweep.sh sweep-out 0.03:0.09:0.02 0.7,0.78,0.9
 #
 # HEIGHTS and TIMES are --sweep value lists (start:stop:step or v1,v2,...).
+# The same study in one command (both verdicts in one summary, docs/cli.md):
+#   hwpg plan commands/talos-listing1.txt --sweep ... --simulate -o OUTDIR/ --summary OUTDIR/summary.csv
 set -u
 here="$(cd "$(dirname "$0")" && pwd)"
 out="${1:-sweep-out}"
@@ -26,7 +28,7 @@ esac
 
 # 2. Replay each plan; exit code 3 means the robot fell.
 echo "file,plan_exit,simulate_exit,verdict" > "$out/results.csv"
-# columns: script,output,label,exit_code,verdict,duration,samples,validation,message
+# columns: script,output,label,exit_code,verdict,duration,samples,validation,simulation,worker,message
 tail -n +2 "$out/plans.csv" | while IFS=, read -r script_path output label code verdict rest; do
   if [ "$code" != "0" ]; then
     echo "$(basename "$output"),$code,,not planned" >> "$out/results.csv"

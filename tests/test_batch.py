@@ -4,11 +4,16 @@ from __future__ import annotations
 
 import csv
 import json
+import os
+import pty
+import select
+import subprocess
+import sys
 
 import h5py
 import numpy as np
 import pytest
-from conftest import run_hwpg
+from conftest import ROOT, run_hwpg
 
 GOOD = ":stepseq 0.0 -0.085 0.0 0.2 0.17 0.0 0.0 -0.17 0.0\n"
 FAR = ":stepseq 0.0 -0.085 0.0 0.6 0.17 0.0 0.0 -0.17 0.0\n"   # unreachable: exit 3
@@ -131,3 +136,27 @@ def test_plans_are_deterministic_across_runs_and_job_counts(scripts, tmp_path):
             assert other.keys() == ref.keys()
             for k in ref:  # bit for bit; NaN where a series is undefined (self_collision far from contact)
                 assert np.array_equal(ref[k], other[k], equal_nan=ref[k].dtype.kind == "f"), k
+
+
+def test_a_terminal_shows_one_batch_progress_line_and_no_per_plan_line(scripts):
+    d, out = scripts
+    master, slave = pty.openpty()
+    env = dict(os.environ, HWPG_PROGRESS_DELAY="0")  # a single plan would draw its own line at once
+    r = subprocess.run([sys.executable, "-m", "hwpg_cli", "plan", d / "a.txt", d / "far.txt", "-o", out, "-j", "2"],
+                       cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=slave, stdin=subprocess.DEVNULL,
+                       timeout=300, check=False)
+    os.close(slave)
+    err = b""
+    while select.select([master], [], [], 0)[0]:
+        try:
+            chunk = os.read(master, 1 << 16)
+        except OSError:  # the child's end is closed and drained
+            break
+        if not chunk:
+            break
+        err += chunk
+    os.close(master)
+    assert r.returncode == 3
+    assert b"plans [" in err and b"0/2  0 failed" in err and b"2/2  1 failed" in err and b" left" in err
+    assert b"planning " not in err, "the workers draw no line of their own"
+    assert err.split(b" left")[-1].startswith(b"\r\x1b[K")  # erased before the table

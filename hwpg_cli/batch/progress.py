@@ -41,6 +41,10 @@ class BatchProgress:
     def update(self, result: JobResult) -> None:
         self.done += 1
         self.failed += result.exit_code != 0
+        self.draw()
+
+    def draw(self) -> None:
+        """Redraw the line (at most every :data:`MIN_INTERVAL`, except the last)."""
         if not self.enabled:
             return
         now = time.perf_counter()

@@ -71,6 +71,8 @@ def run_batch(jobs: list[Job], work: Work, engine: Engine, fail_fast: bool,
                 continue
             yield i, task
 
+    if progress is not None:
+        progress.draw()  # 0/N at once: the first job may take a while
     try:
         for i, outcome in engine.run(work, tasks(), lambda: stopped):
             finish(i, outcome)

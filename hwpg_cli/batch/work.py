@@ -127,8 +127,10 @@ class PlanWork:
         spec = self.specs.get(job.script, self.spec)
         with scratch() as d:
             out = d / "plan.h5"
+            # no per-plan progress line: the batch draws its own, and workers share the terminal
+            options = replace(self.options, progress=False)
             result, line = plan_text(job.script, task.source.decode(), out, spec, job.overrides,
-                                     _cached_robot(spec), self.options, shown=Path(job.output))
+                                     _cached_robot(spec), options, shown=Path(job.output))
             _remember_robot(spec, getattr(result, "robot", None))
             contents = out.read_bytes()
         first, *rest = line.split("\n")
