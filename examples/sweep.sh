@@ -28,8 +28,8 @@ esac
 
 # 2. Replay each plan; exit code 3 means the robot fell.
 echo "file,plan_exit,simulate_exit,verdict" > "$out/results.csv"
-# columns: script,output,label,exit_code,verdict,duration,samples,validation,simulation,worker,message
-tail -n +2 "$out/plans.csv" | while IFS=, read -r script_path output label code verdict rest; do
+# columns: script,robot,output,label,exit_code,verdict,duration,samples,validation,simulation,worker,message
+tail -n +2 "$out/plans.csv" | while IFS=, read -r script_path robot output label code verdict rest; do
   if [ "$code" != "0" ]; then
     echo "$(basename "$output"),$code,,not planned" >> "$out/results.csv"
     continue
