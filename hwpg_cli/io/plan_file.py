@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from hwpg_cli import __version__
+from hwpg_cli.io.columns import configuration_columns, velocity_columns
 from hwpg_cli.io.trajectory_file import Dataset, write_trajectory
 from hwpg_cli.pipeline import PlanResult
 from hwpg_cli.robot.robot_file import SIDES
@@ -96,9 +97,11 @@ def plan_datasets(result: PlanResult) -> dict[str, Dataset]:
     m = result.motion
     if m is not None:
         names = result.robot.joint_names()
-        ds["joints/q"] = Dataset(m.posture.q, "m, rad", "world", joint_names=names, quat_order="xyzw")
-        ds["joints/v"] = Dataset(m.v, "m/s, rad/s", "local")
-        ds["joints/a"] = Dataset(m.a, "m/s^2, rad/s^2", "local")
+        q_columns, v_columns = configuration_columns(result.robot.model), velocity_columns(result.robot.model)
+        ds["joints/q"] = Dataset(m.posture.q, "m, rad", "world", joint_names=names, quat_order="xyzw",
+                                 columns=",".join(q_columns))
+        ds["joints/v"] = Dataset(m.v, "m/s, rad/s", "local", columns=",".join(v_columns))
+        ds["joints/a"] = Dataset(m.a, "m/s^2, rad/s^2", "local", columns=",".join(v_columns))
         # the multibody model of a toe-gait plan has no toe joint (the paper evaluates it so too)
         flat_footed = "toe_angle" in result.feet.left.extra
         ds["zmp/multibody"] = Dataset(m.zmp, "m", "world", model=(

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from hwpg_cli.errors import TrajectoryFileError
+from hwpg_cli.io.columns import column_names
 
 FORMAT = "hwpg-trajectory"
 FORMAT_VERSION = 1
@@ -77,6 +78,9 @@ def write_trajectory(path: Path, root_attrs: Mapping[str, Any], datasets: Mappin
             h.attrs["units"], h.attrs["frame"] = ds.units, ds.frame
             for k, v in ds.attrs.items():
                 h.attrs[k] = v
+            columns = column_names(name, values.shape)
+            if columns and "columns" not in ds.attrs:
+                h.attrs["columns"] = ",".join(columns)
             if values.ndim >= 1 and values.shape[0] == n:
                 h.dims[0].attach_scale(tds)
         for group, attrs in (group_attrs or {}).items():

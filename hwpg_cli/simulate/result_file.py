@@ -110,6 +110,9 @@ def write_simulation(src: Path, dst: Path, datasets: dict, attrs: dict) -> None:
                 ds.attrs["units"], ds.attrs["frame"] = units, frame
                 for key, value in extra.items():
                     ds.attrs[key] = value
+                columns = _columns(f, name, values.shape)
+                if columns and "columns" not in extra:
+                    ds.attrs["columns"] = ",".join(columns)
                 if time_scale is not None and values.ndim >= 1 and values.shape[0] == n:
                     ds.dims[0].attach_scale(time_scale)
 
@@ -128,3 +131,13 @@ def _remove_group(f, time_scale) -> None:
                 except (RuntimeError, ValueError, KeyError):
                     pass
     del f[GROUP]
+
+
+def _columns(f, name: str, shape: tuple[int, ...]) -> tuple[str, ...] | None:
+    """``columns`` of ``/simulation/<name>``: the generic names, or the actuated joints of ``/joints``."""
+    from hwpg_cli.io.columns import column_names
+
+    if name == "joint_positions" and "joints" in f:
+        joints = [j.decode() if isinstance(j, bytes) else str(j) for j in f["joints"].attrs.get("joint_names", [])]
+        return tuple(joints[1:]) if len(shape) == 2 and len(joints) - 1 == shape[1] else None
+    return column_names(f"{GROUP}/{name}", shape)

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hwpg_cli.io.columns import column_names
 from hwpg_cli.validation.context import Thresholds, inputs_from_file
 from hwpg_cli.validation.report import GROUP, ValidationReport
 from hwpg_cli.validation.runner import run_checks
@@ -36,6 +37,9 @@ def write_validation(f, report: ValidationReport) -> None:
     for path, ds in new.items():
         values = ds.values
         attrs = {"units": ds.units, "frame": ds.frame, **ds.attrs}
+        columns = column_names(path, values.shape)
+        if columns:
+            attrs.setdefault("columns", ",".join(columns))
         old = f.get(path)
         if isinstance(old, h5py.Dataset) and old.shape == values.shape and old.dtype == values.dtype:
             h = old
