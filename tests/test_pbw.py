@@ -177,17 +177,15 @@ def test_whole_walk_solvers_agree():
     to 1e-5 m: its B-spline form loses digits in the slow CoM motions (docs/pbw.md: 2.5 µm measured on
     Talos's listing 3) but satisfies the constraints and the rest at the end as exactly as the others."""
     com_of = {}
-    for name in ("banded", "piqp", "clarabel"):
-        if not BACKENDS[("whole", name)].available():
-            continue
+    for name in ("banded", "piqp", "clarabel"):  # clarabel is in the test extra: the comparison always runs
+        assert BACKENDS[("whole", name)].available(), name
         com, gen, _, polys = stage1(LISTING3["hrp2-lipm"], "hrp2-lipm", f"setpbwparameters=HORIZON,whole,SOLVER,{name}")
         assert gen.stats.mode == "whole" and gen.stats.qps == 1 and gen.stats.backend == name
         assert polys.violation(com.zmp_reference).max() < 1e-9
         assert np.abs(com.velocity[-1]).max() < 1e-9 and np.abs(com.acceleration[-1]).max() < 1e-9
         com_of[name] = com.position
     assert np.abs(com_of["banded"] - com_of["piqp"]).max() < 1e-5
-    if "clarabel" in com_of:
-        assert np.abs(com_of["piqp"] - com_of["clarabel"]).max() < 1e-6
+    assert np.abs(com_of["piqp"] - com_of["clarabel"]).max() < 1e-6
 
 
 def test_whole_walk_default_is_the_banded_active_set_and_hands_over_to_piqp():

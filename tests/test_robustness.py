@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import os
+import pty
+import re
+import select
 import signal
 import subprocess
 import sys
@@ -17,20 +21,46 @@ def _long_walk(path, steps: int = 700):
     path.write_text(":stepseq " + "\n ".join(seq) + "\n")
 
 
+def _read_until(fd: int, pattern: bytes, timeout: float) -> bytes:
+    """What a pseudo-terminal shows until ``pattern`` appears in it (or EOF / the timeout)."""
+    buf, deadline = b"", time.monotonic() + timeout
+    while pattern not in buf and time.monotonic() < deadline:
+        ready, _, _ = select.select([fd], [], [], 0.1)
+        if ready:
+            try:
+                chunk = os.read(fd, 4096)
+            except OSError:  # EIO: the child closed the terminal
+                break
+            if not chunk:
+                break
+            buf += chunk
+    return buf
+
+
 @pytest.mark.parametrize("sig, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_interrupt_leaves_no_partial_output(tmp_path, sig, code):
     script = tmp_path / "long.txt"
     _long_walk(script)
     out = tmp_path / "long.h5"
     out.write_bytes(b"previous plan")
+    # stderr on a pseudo-terminal shows the progress line at once: the signal is sent once the
+    # plan's stage 1 is running, not after a guessed delay
+    master, slave = pty.openpty()
     p = subprocess.Popen([sys.executable, "-m", "hwpg_cli", "plan", str(script), "-o", str(out)], cwd=ROOT,
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(1.5)  # imports done, planning under way (the walk takes several seconds)
-    assert p.poll() is None, "the plan finished before it could be interrupted"
-    p.send_signal(sig)
-    _, err = p.communicate(timeout=60)
+                         stdout=subprocess.PIPE, stderr=slave, env={**os.environ, "HWPG_PROGRESS_DELAY": "0"})
+    os.close(slave)
+    try:
+        shown = _read_until(master, b"stage 1", timeout=120)
+        assert b"stage 1" in shown and p.poll() is None, "the plan ended before it could be interrupted"
+        p.send_signal(sig)
+        p.communicate(timeout=60)
+        shown += _read_until(master, b"\0never", timeout=5)
+    finally:
+        os.close(master)
     assert p.returncode == code
-    assert "Traceback" not in err and len(err.strip().splitlines()) == 1
+    text = re.sub(r"\x1b\[K", "", shown.decode())
+    lines = [ln for ln in re.split(r"[\r\n]+", text) if ln.strip() and not ln.startswith("planning long.txt:")]
+    assert "Traceback" not in text and len(lines) == 1, lines
     assert out.read_bytes() == b"previous plan"
     assert sorted(x.name for x in tmp_path.iterdir()) == ["long.h5", "long.txt"]
 

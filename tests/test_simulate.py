@@ -257,8 +257,6 @@ def test_short_walk_stands(tmp_path):
         assert float(g.attrs["max_slip"]) < 5e-3
 
 
-@pytest.mark.skipif(not (REPO / "hwpg_cli" / "cli" / "plan.py").exists(),
-                    reason="the hwpg plan pipeline has not landed yet (hwpg_cli/cli/plan.py)")
 def test_simulate_listing1_walk(tmp_path):
     walk = tmp_path / "walk.h5"
     r = hwpg("plan", REPO / "commands" / "talos-listing1.txt", "-o", walk, timeout=600)

@@ -9,6 +9,7 @@ from the script's numbers (not from the file's /obstacles), at every sample of
 from __future__ import annotations
 
 import math
+import re
 
 import h5py
 import numpy as np
@@ -181,19 +182,22 @@ def test_the_obstacle_and_the_planners_choice_are_stored(planned):
         assert pos[2 + i, 0] - pos[2 + i - 1, 0] == pytest.approx(L, abs=1e-9)
 
 
-@pytest.mark.parametrize("obstacle, what", [
-    ("1.0 0.0 0.0 0.0 0.40 1.0 0.05", "too high"),
-    ("1.0 0.0 0.0 0.0 0.12 1.0 0.35", "too deep"),
+@pytest.mark.parametrize("obstacle, height, depth", [
+    ("1.0 0.0 0.0 0.0 0.40 1.0 0.05", 0.40, 0.05),  # too high
+    ("1.0 0.0 0.0 0.0 0.12 1.0 0.35", 0.12, 0.35),  # too deep
 ])
-def test_an_obstacle_that_cannot_be_cleared_exits_3_with_the_reason(tmp_path, obstacle, what):
+def test_an_obstacle_that_cannot_be_cleared_exits_3_with_the_reason(tmp_path, obstacle, height, depth):
     text = (ROOT / LISTING2).read_text().replace("1.0 0.0 0.0 0.0 0.12 1.0 0.05", obstacle)
     (tmp_path / "walk.txt").write_text(text)
     r = run_hwpg("plan", tmp_path / "walk.txt", "-o", tmp_path / "walk.h5")
     assert r.returncode == 3, r.stderr
     line = r.stderr.strip()
     assert len(line.splitlines()) == 1 and "Traceback" not in line
-    assert "cannot step over the" in line
+    assert f"cannot step over the {height:.3f} m high, {depth:.3f} m deep" in line
     assert "closest: CoM height" in line and "step length" in line
+    # every straddle tried is longer than the obstacle is deep (the feet land before and past it)
+    shortest, longest = (float(x) for x in re.search(r"step length ([\d.]+)…([\d.]+) m", line).groups())
+    assert depth < shortest < longest
     assert any(c in line for c in ("leg IK:", "knee:", "obstacle:", "self-collision:"))
     assert not (tmp_path / "walk.h5").exists()
 
@@ -242,7 +246,6 @@ def test_clamped_spline_swing_keeps_the_foot_box_off_the_obstacle():
         assert np.all(np.diff(sh.u) >= -1e-12) and sh.low.min() >= 0.0
 
 
-@pytest.mark.skipif(not (ROOT / "hwpg_cli" / "cli" / "simulate.py").exists(), reason="no hwpg simulate yet")
 def test_the_replay_does_not_fall(stepped, tmp_path):
     _, path = stepped
     r = run_hwpg("simulate", path, "-o", tmp_path / "sim.h5", "-q")

@@ -14,8 +14,9 @@ import h5py
 import numpy as np
 import pytest
 from conftest import ROOT, run_hwpg
+from scipy.integrate import solve_ivp
 
-from hwpg_cli.feet.toe import ToeParameters, along, toe_angle, toe_parameters, toe_phases
+from hwpg_cli.feet.toe import ToeParameters, along, toe_angle, toe_parameters
 from hwpg_cli.validation.context import CheckContext, inputs_from_file
 from hwpg_cli.zmp.toe import min_double_support, window_reach
 
@@ -139,12 +140,23 @@ def test_stored_toe_angle_follows_eqs_12_to_14_from_the_plan(planner, toe_walk):
     st, ph, nxt = r.plan.steps[i], r.timeline.swings[i], r.timeline.swings[i + 1]
     sup = feet.side("left" if st.side < 0 else "right")
     theta = sup.extra["toe_angle"][0]
-    k0 = toe_phases(r.plan, r.timeline, r.zmp_reference, toe)[i]  # the first sample of the toe phase
-    assert ph.ss < k0 < ph.end
-    acc = r.com_stage1.acceleration[k0:ph.end, 0]  # straight walk: the foot's x is the world's x
-    lever = np.clip(along(st.support, r.zmp_reference[k0:ph.end]) - toe.position, 0.0, toe.length)
-    expect = toe_angle(acc, lever, r.robot.mass, toe, r.params.period, hold=nxt.ss - ph.end)
-    np.testing.assert_allclose(theta[k0:nxt.ss], expect, atol=1e-12)
+    # the toe phase starts where the stored angle leaves 0 (the feet's own account of it)
+    k0 = ph.ss + int(np.argmax(theta[ph.ss:ph.end] > 0.0)) - 1
+    assert ph.ss < k0 < ph.end and theta[k0 - 1] == 0.0
+    # eqs. 12-13 from the plan's data, independently of the toe module: straight walk, so the foot's
+    # x is the world's; the toe joint line is the stored sole pose's, flat until the heel lifts
+    toe_x = sup.position[k0 - 1, 0] + toe.position
+    acc = r.com_stage1.acceleration[k0:ph.end, 0]
+    lever = np.clip(r.zmp_reference[k0:ph.end, 0] - toe_x, 0.0, toe.length)  # the CoP stays on the toe
+    tau = np.concatenate((lever * r.robot.mass * acc, np.full(nxt.ss - ph.end, lever[-1] * r.robot.mass * acc[-1])))
+    # eq. 14, Kd θ' + Kp θ = τ with τ held over each period, integrated numerically (the heel stays above
+    # the ground: θ >= 0)
+    T, expect, th = r.params.period, np.empty(tau.size), 0.0
+    for k, t_k in enumerate(tau):
+        sol = solve_ivp(lambda _t, y, t_k=t_k: (t_k - toe.kp * y) / toe.kd, (0.0, T), [th], rtol=1e-12, atol=1e-14)
+        th = max(0.0, float(sol.y[0, -1]))
+        expect[k] = th
+    np.testing.assert_allclose(theta[k0:nxt.ss], expect, atol=1e-9)
     assert expect[-1] > math.radians(10)
     # on its toes the foot turns about its toe joint line, which stays on the ground
     R = sup.rotation()[k0:nxt.ss]
