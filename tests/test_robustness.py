@@ -106,6 +106,6 @@ def test_debug_shows_the_traceback(tmp_path):
     (tmp_path / "far.txt").write_text(":stepseq 0.0 -0.085 0.0 0.6 0.17 0.0 0.0 -0.17 0.0\n")
     r = run_hwpg("plan", tmp_path / "far.txt", "-o", tmp_path / "w.h5", "--debug")
     assert r.returncode == 3
-    assert "Traceback" in r.stderr and "PlanRejected" in r.stderr
+    assert "Traceback" in r.stderr and "OutOfReach" in r.stderr  # (a PlanRejected: exit 3)
     r = run_hwpg("--debug", "plan", tmp_path / "far.txt", "-o", tmp_path / "w.h5")
     assert r.returncode == 3 and "Traceback" in r.stderr
