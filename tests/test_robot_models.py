@@ -210,3 +210,36 @@ def test_robot_init_refuses_a_robot_without_legs(tmp_path):
     p = _hwpg("robot", "init", urdf, "-o", out, cwd=tmp_path)
     assert p.returncode == 2 and not out.exists()
     assert len(p.stderr.strip().splitlines()) == 1 and "Traceback" not in p.stderr
+
+
+@pytest.mark.parametrize("robot", ["g1", "romeo", "talos"])
+@pytest.mark.parametrize("feet", ["box", "mesh"])
+def test_replay_touches_the_ground_with_the_soles_only(robot, feet):
+    """The URDF pybullet loads keeps collision shapes on the feet only: a box on each sole, or the feet's own."""
+    import xml.etree.ElementTree as ET
+
+    from hwpg_cli.simulate.urdf import loadable_urdf
+
+    spec = load_robot_spec(robot)
+    model = load_robot(spec)
+    with loadable_urdf(spec, feet, merge_fixed=False) as (path, soles):
+        root = ET.parse(path).getroot()
+    with_shapes = {lk.get("name"): lk.findall("collision") for lk in root.iter("link") if lk.findall("collision")}
+    # the truth: the links below each ankle joint, from the URDF's own joints
+    parent = {j.find("child").get("link"): j.find("parent").get("link") for j in root.findall("joint")}
+    ankle_child = {j.find("child").get("link") for j in root.findall("joint")
+                   if j.get("name") in {spec.legs[s].joints[-1] for s in ("left", "right")}}
+
+    def on_foot(link):
+        while link in parent:
+            if link in ankle_child:
+                return True
+            link = parent[link]
+        return link in ankle_child
+
+    assert with_shapes and all(on_foot(name) for name in with_shapes)
+    if feet == "box":
+        assert sum(len(c) for c in with_shapes.values()) == 2
+        assert all(c[0].find("geometry/box") is not None for c in with_shapes.values())
+    assert set(soles) == {"left", "right"}
+    del model
