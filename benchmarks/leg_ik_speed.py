@@ -6,7 +6,11 @@
 The targets are walking-like: the base and both soles moved from the reference
 pose by a few centimetres, yaw up to 10°, roll and pitch up to 5°. Printed per
 robot and leg solver: µs per sample (one leg), Gauss-Newton iterations, and the
-largest sole error of the solution checked with pinocchio's forward kinematics.
+largest sole error of the solution checked with pinocchio's forward kinematics. The last
+line per robot solves the left leg along its planned ``commands/walk-forward.txt`` walk,
+warm-started as the planner does (:func:`~hwpg_cli.posture.newton_ik.solve_leg_ik_along`).
+The figures depend on the machine's load: run it on a quiet machine, and compare the
+numerical IK with the closed form of the same run.
 """
 
 from __future__ import annotations
@@ -26,7 +30,7 @@ import pinocchio as pin  # noqa: E402
 
 from hwpg_cli.pipeline import load_robot  # noqa: E402
 from hwpg_cli.posture.leg_ik import LegGeometry, LegStructureError, solve_leg_ik  # noqa: E402
-from hwpg_cli.posture.newton_ik import LegChain, solve_leg_ik_numeric  # noqa: E402
+from hwpg_cli.posture.newton_ik import LegChain, solve_leg_ik_along, solve_leg_ik_numeric  # noqa: E402
 from hwpg_cli.robot.robot_file import load_robot_spec  # noqa: E402
 
 
@@ -46,6 +50,24 @@ def targets(robot, n: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.nd
         0, 1, (n, 1))
     sole_rot = sole0.rotation @ rot([0.05, 0.05, np.radians(10)])
     return base_pos, base_rot, sole_pos, sole_rot
+
+
+def walk_targets(robot, name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Base and left sole poses of the planned ``commands/walk-forward.txt`` walk (consecutive samples)."""
+    from hwpg_cli.language.parser import parse_text
+    from hwpg_cli.pipeline import PatternGenerator
+    from hwpg_cli.plugins import load_plugins
+    from hwpg_cli.robot.walk_defaults import walk_defaults_state
+
+    load_plugins()
+    spec = robot.spec
+    text = (ROOT / "commands" / "walk-forward.txt").read_text()
+    result = PatternGenerator(spec, parse_text(text, "walk", state=walk_defaults_state(spec, "walk")), robot).run()
+    q = result.motion.posture.q
+    base_pos = q[:, :3]
+    base_rot = np.array([pin.Quaternion(qq[6], qq[3], qq[4], qq[5]).toRotationMatrix() for qq in q])
+    feet = result.feet.side("left")
+    return base_pos, base_rot, feet.position[: q.shape[0]], feet.rotation()[: q.shape[0]]
 
 
 def fk_error(robot, leg, q_leg: np.ndarray, base_pos, base_rot, sole_pos, sole_rot) -> float:
@@ -81,14 +103,27 @@ def run(name: str, n: int, repeat: int) -> None:
 
     solvers["numerical"] = numeric
     for label, solve in solvers.items():
-        times = []
-        for _ in range(repeat):
-            t0 = time.perf_counter()
-            q, iters = solve()
-            times.append(time.perf_counter() - t0)
-        err = fk_error(robot, leg, q, *tg)
-        print(f"{name:6s} {label:12s} {statistics.median(times) / n * 1e6:7.2f} µs/sample  "
-              f"({n} samples, {iters} iterations, sole error {err:.1e} m)")
+        _report(name, label, solve, robot, leg, tg, n, repeat)
+    walk = walk_targets(robot, name)
+
+    def along():
+        res = solve_leg_ik_along(chain, *walk)
+        assert res.converged.all(), "the planned walk was not solved"
+        return res.q, res.iterations
+
+    _report(name, "numerical, along the walk-forward plan, warm-started", along, robot, leg, walk, walk[0].shape[0],
+            repeat)
+
+
+def _report(name, label, solve, robot, leg, tg, n, repeat) -> None:
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        q, iters = solve()
+        times.append(time.perf_counter() - t0)
+    err = fk_error(robot, leg, q, *tg)
+    print(f"{name:6s} {label:12s} {statistics.median(times) / n * 1e6:7.2f} µs/sample  "
+          f"({n} samples, {iters} iterations, sole error {err:.1e} m)")
 
 
 def main() -> None:

@@ -192,34 +192,62 @@ def solve_leg_ik_numeric(chain: LegChain, base_pos: np.ndarray, base_rot: np.nda
     base_pos = np.broadcast_to(np.atleast_2d(base_pos), (n, 3))
     base_rot = np.broadcast_to(np.reshape(base_rot, (-1, 3, 3)), (n, 3, 3))
     # the target in the parent joint's frame
-    bt = np.swapaxes(base_rot, 1, 2)
-    t_pos = np.einsum("nij,nj->ni", bt, np.broadcast_to(sole_pos, (n, 3)) - base_pos)
-    t_rot = bt @ np.broadcast_to(sole_rot, (n, 3, 3))
+    t_pos = np.einsum("nji,nj->ni", base_rot, np.broadcast_to(sole_pos, (n, 3)) - base_pos)
+    t_rot = np.einsum("nji,njk->nik", base_rot, np.broadcast_to(sole_rot, (n, 3, 3)))
     q = np.array(np.broadcast_to(chain.q_start if q0 is None else q0, (n, len(chain.joint_names))), dtype=float)
-    active = np.arange(n)
     residual = np.full(n, np.inf)
+    # the samples still iterating, kept compact (no fancy indexing of the targets at every step)
+    active, qa, pa, ra, last = np.arange(n), q.copy(), t_pos, t_rot, residual.copy()
     it = 0
     for it in range(1, MAX_ITERATIONS + 1):
-        err, jac = _error_and_jacobian(chain, q[active], t_pos[active], t_rot[active])
-        e2 = np.einsum("ni,ni->n", err, err)
-        r = np.sqrt(e2)
+        err, jt = _error_and_jacobian(chain, qa, pa, ra)
+        r = np.sqrt(np.einsum("ni,ni->n", err, err))
         # done: solved, or stalled against a limit or the straight knee (no longer improving)
-        done = (r <= TOLERANCE) | ((r > 0.999 * residual[active]) & (it > 3))
-        residual[active] = r
-        active, err, jac, e2 = active[~done], err[~done], jac[~done], e2[~done]
+        done = (r <= TOLERANCE) | ((r > 0.999 * last) & (it > 3))
+        if done.any():
+            q[active[done]], residual[active[done]] = qa[done], r[done]
+            keep = ~done
+            active, qa, pa, ra, r, err, jt = active[keep], qa[keep], pa[keep], ra[keep], r[keep], err[keep], jt[keep]
         if active.size == 0:
             break
-        jt = np.swapaxes(jac, 1, 2)
-        lam = (DAMPING * e2 + 1e-12)[:, None, None] * np.eye(jac.shape[2])
-        dq = np.linalg.solve(jt @ jac + lam, np.einsum("nij,nj->ni", jt, err)[..., None])[..., 0]
+        last = r
+        lam = (DAMPING * r * r + 1e-12)[:, None, None] * np.eye(jt.shape[1])
+        dq = np.linalg.solve(np.einsum("nik,njk->nij", jt, jt) + lam, np.einsum("nik,nk->ni", jt, err)[..., None])
+        dq = dq[..., 0]
         dq *= np.minimum(1.0, MAX_STEP / np.maximum(np.abs(dq).max(axis=1), 1e-300))[:, None]
-        q[active] = np.clip(q[active] + dq, chain.lower, chain.upper)
+        qa = np.clip(qa + dq, chain.lower, chain.upper)
     if active.size:  # the last step's residual
-        err, _ = _error_and_jacobian(chain, q[active], t_pos[active], t_rot[active])
-        residual[active] = np.linalg.norm(err, axis=1)
+        err, _ = _error_and_jacobian(chain, qa, pa, ra)
+        q[active], residual[active] = qa, np.linalg.norm(err, axis=1)
     distance = _target_distance(chain, t_pos, t_rot)
     at_limit = (q <= chain.lower + 1e-9) | (q >= chain.upper - 1e-9)
     return NewtonIKResult(q, distance / chain.longest, distance, residual, residual <= CONVERGED, at_limit, it)
+
+
+def solve_leg_ik_along(chain: LegChain, base_pos: np.ndarray, base_rot: np.ndarray, sole_pos: np.ndarray,
+                       sole_rot: np.ndarray, stride: int = 8) -> NewtonIKResult:
+    """:func:`solve_leg_ik_numeric` for a trajectory (N consecutive samples), warm-started.
+
+    Every ``stride``-th sample is solved from the reference pose first; the others start from
+    the joint angles interpolated between those, a few micro-radians from their solution, and
+    need two or three iterations instead of six. The result is the same solution (the same
+    branch, within the tolerance); samples the coarse pass could not solve start from the
+    reference pose like the others.
+    """
+    n = np.atleast_2d(sole_pos).shape[0]
+    if n < 4 * stride:
+        return solve_leg_ik_numeric(chain, base_pos, base_rot, sole_pos, sole_rot)
+    idx = np.unique(np.r_[np.arange(0, n, stride), n - 1])
+
+    def pick(a: np.ndarray, k: int) -> np.ndarray:
+        a = np.asarray(a)
+        return a[idx] if a.ndim == k + 1 and a.shape[0] == n else a
+
+    coarse = solve_leg_ik_numeric(chain, pick(base_pos, 1), pick(base_rot, 2), pick(sole_pos, 1), pick(sole_rot, 2))
+    qc = np.where(coarse.converged[:, None], coarse.q, chain.q_start)
+    t = np.arange(n)
+    q0 = np.column_stack([np.interp(t, idx, qc[:, j]) for j in range(qc.shape[1])])
+    return solve_leg_ik_numeric(chain, base_pos, base_rot, sole_pos, sole_rot, q0=q0)
 
 
 def why_unreachable(chain: LegChain, res: NewtonIKResult, k: int) -> str:
@@ -249,12 +277,19 @@ def _target_distance(chain: LegChain, t_pos: np.ndarray, t_rot: np.ndarray) -> n
 
 def _error_and_jacobian(chain: LegChain, q: np.ndarray, t_pos: np.ndarray,
                         t_rot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(N, 6) sole error (position [m], rotation vector [rad]) and its (N, 6, n) Jacobian in the parent frame."""
+    """(N, 6) sole error (position [m], rotation vector [rad]) and the (N, n, 6) transposed Jacobian.
+
+    Both in the parent joint's frame; column i of the Jacobian is (a_i x (p - o_i), a_i) for joint i
+    of axis a_i through o_i.
+    """
     origins, axes, R, p = chain.forward(q)
-    e_rot = _log3(t_rot @ np.swapaxes(R, 1, 2))
+    e_rot = _log3(np.einsum("nij,nkj->nik", t_rot, R))
     err = np.concatenate([t_pos - p, e_rot], axis=1)
-    jac = np.concatenate([np.cross(axes, p[:, None, :] - origins), axes], axis=2)
-    return err, np.swapaxes(jac, 1, 2)
+    d = p[:, None, :] - origins
+    a0, a1, a2 = axes[..., 0], axes[..., 1], axes[..., 2]
+    d0, d1, d2 = d[..., 0], d[..., 1], d[..., 2]
+    jt = np.stack([a1 * d2 - a2 * d1, a2 * d0 - a0 * d2, a0 * d1 - a1 * d0, a0, a1, a2], axis=2)
+    return err, jt
 
 
 def _log3(R: np.ndarray) -> np.ndarray:

@@ -17,7 +17,7 @@ from hwpg_cli.feet.base import FeetTrajectories
 from hwpg_cli.posture.arm_swing import arm_swing_angles
 from hwpg_cli.posture.base import Posture, register_posture_realizer
 from hwpg_cli.posture.leg_ik import LegGeometry, LegStructureError, solve_leg_ik
-from hwpg_cli.posture.newton_ik import LegChain, solve_leg_ik_numeric, why_unreachable
+from hwpg_cli.posture.newton_ik import LegChain, solve_leg_ik_along, why_unreachable
 from hwpg_cli.robot.multibody import MultibodyRobot
 from hwpg_cli.robot.robot_file import SIDES
 
@@ -140,7 +140,7 @@ class WaistBoundRealization:
                  time: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The numerical IK of a leg the closed form does not fit; reject the plan where it cannot reach."""
         chain = self.chains[side]
-        res = solve_leg_ik_numeric(chain, base_pos, base_rot, pos, rot)
+        res = solve_leg_ik_along(chain, base_pos, base_rot, pos, rot)
         if not res.converged.all():
             k = int(np.argmin(res.converged))
             raise OutOfReach(f"the {side} foot is out of reach at t = {time[k]:.3f} s: "
