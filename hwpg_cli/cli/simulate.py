@@ -44,7 +44,8 @@ EPILOG = (
               help="Joint motor position gain (pybullet positionGain: fraction of the error removed per step).")
 @click.option("--kd", type=float, default=1.0, show_default=True, help="Joint motor velocity gain (pybullet).")
 @click.option("--solver-iterations", type=click.IntRange(min=1), default=20, show_default=True,
-              help="Iterations of bullet's constraint solver per step.")
+              help="Iterations of bullet's constraint solver per step (a robot file's [replay] table may set "
+                   "it, and --kp, --kd, when they are not given).")
 @click.option("--feet", type=click.Choice(FEET_MODELS), default="box", show_default=True,
               help="Foot collision model: the robot file's sole rectangle (box) or the URDF's meshes.")
 @batch_options
@@ -71,8 +72,11 @@ def simulate(trajectories: tuple[Path, ...], output: Path | None, gui: bool, fra
     if frames_dir is not None:
         prepare_output_dir(frames_dir, "--frames")
 
+    ctx = click.get_current_context()
+    defaults = tuple(k for k in ("kp", "kd", "solver_iterations")
+                     if ctx.get_parameter_source(k) is click.core.ParameterSource.DEFAULT)
     options = ReplayOptions(dt=dt, friction=friction, settle=settle, kp=kp, kd=kd,
-                            solver_iterations=solver_iterations, feet=feet, gui=gui)
+                            solver_iterations=solver_iterations, feet=feet, gui=gui, robot_may_set=defaults)
     pictures = Pictures(frames_dir=frames_dir, gif=gif, every=every, size=parse_size(size))
     check_batch_options(fail_fast, keep_going, summary_path)
     single = len(trajectories) == 1 and not trajectories[0].is_dir()

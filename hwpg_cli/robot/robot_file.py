@@ -30,6 +30,8 @@ JOINT_VALUES_POSE = "joint values of the robot file"
 #: walk parameters a robot file may set in its [walk] table (script commands without the colon)
 WALK_KEYS = ("comheight", "singlesupporttime", "doublesupporttime", "stepheight", "previewcontroltime",
              "samplingperiod", "omega", "armparameters")
+#: replay settings a robot file may set in its [replay] table (``hwpg simulate`` options left at their defaults)
+REPLAY_KEYS = {"kp": float, "kd": float, "solver_iterations": int}
 
 __all__ = ["ArmSwingSpec", "LegSpec", "RobotSpec", "SoleSpec", "load_robot_spec", "parse_robot_spec",
            "resolve_robot_path", "builtin_robot_names", "SIDES", "DEFAULT_ROBOT"]
@@ -103,6 +105,8 @@ class RobotSpec:
         sole: the support rectangle of each sole in its (centred) sole frame [m].
         soles: the rectangles as written, per side, in the frame + offset of the file [m].
         walk: default walk parameters (script command name → value), before the script's.
+        replay: ``hwpg simulate`` settings that suit the robot (``solver_iterations`` …), used
+            where the command line leaves them at their defaults.
     """
 
     name: str
@@ -123,6 +127,7 @@ class RobotSpec:
     arm_swing: ArmSwingSpec | None = None
     zmp_start: str = "com"
     walk: dict[str, float] = field(default_factory=dict)
+    replay: dict[str, float] = field(default_factory=dict)
     zmp_smoothing: str = "support"
 
     @property
@@ -192,7 +197,8 @@ def parse_robot_spec(text: str, source: str = "<robot>") -> RobotSpec:
         raise RobotFileError(f"{source}: model.zmp_smoothing = {zmp_smoothing!r} (expected 'support' or 'jrl-walkgen')")
     common: dict[str, Any] = {"name": name, "kind": kind, "source": source, "text": text,
                               "description": data.get("description", ""), "zmp_start": zmp_start,
-                              "walk": _walk(r, data), "soles": soles, "zmp_smoothing": zmp_smoothing}
+                              "walk": _walk(r, data), "replay": _replay(r, data), "soles": soles,
+                              "zmp_smoothing": zmp_smoothing}
     if kind == "multibody":
         return _multibody(r, data, model, legs_t, soles, common)
     legs: dict[str, LegSpec] = {}
@@ -267,6 +273,22 @@ def _walk(r: _Reader, data: dict) -> dict[str, float]:
             raise RobotFileError(f"{r.source}: walk.{k} is not a walk parameter (expected one of: "
                                  f"{', '.join(WALK_KEYS)})")
         out[k] = r.get(f"walk.{k}", float, t)
+    return out
+
+
+def _replay(r: _Reader, data: dict) -> dict[str, float]:
+    if "replay" not in data:
+        return {}
+    t = r.table("replay")
+    out: dict[str, float] = {}
+    for k in t:
+        if k not in REPLAY_KEYS:
+            raise RobotFileError(f"{r.source}: replay.{k} is not a replay setting (expected one of: "
+                                 f"{', '.join(REPLAY_KEYS)})")
+        v = r.get(f"replay.{k}", REPLAY_KEYS[k], t)
+        if v <= 0:
+            raise RobotFileError(f"{r.source}: replay.{k} = {v!r} (expected > 0)")
+        out[k] = v
     return out
 
 

@@ -41,6 +41,8 @@ class ReplayOptions:
         gui: open the pybullet window (paced to real time).
         fall_tail: simulated time kept after a fall is detected [s]; the rest of
             the plan is not simulated (its rows are NaN).
+        robot_may_set: the settings a robot file's ``[replay]`` table may replace (those the
+            user left at their defaults).
     """
 
     dt: float = 1e-3
@@ -52,6 +54,7 @@ class ReplayOptions:
     feet: str = "box"
     gui: bool = False
     fall_tail: float = 0.5
+    robot_may_set: tuple[str, ...] = ("kp", "kd", "solver_iterations")
 
     def check(self, control_period: float) -> None:
         if not 0 < self.dt <= control_period + 1e-12:

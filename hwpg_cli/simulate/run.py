@@ -18,6 +18,7 @@ from hwpg_cli.simulate.progress import ProgressBar
 from hwpg_cli.simulate.replay import Recording, ReplayOptions, SampleHook, replay
 from hwpg_cli.simulate.report import format_table
 from hwpg_cli.simulate.result_file import simulation_attrs, simulation_datasets, write_simulation
+from hwpg_cli.simulate.robot_settings import with_robot_settings
 from hwpg_cli.simulate.verdict import Verdict, judge
 
 
@@ -97,6 +98,7 @@ def simulate_file(path: Path, output: Path | None, options: ReplayOptions, pictu
 def replay_and_write(plan: PlanToReplay, path: Path, out: Path, options: ReplayOptions,
                      on_sample: SampleHook | None = None, bar: ProgressBar | None = None) -> tuple[Recording, Verdict]:
     """Replay ``plan`` (read from ``path``), judge it, write ``path`` + ``/simulation`` to ``out``."""
+    options = with_robot_settings(options, plan.robot)
     rec = replay(plan, options, on_sample, bar)
     verdict, series = judge(plan, rec)
     write_simulation(path, out, simulation_datasets(plan, rec, series), simulation_attrs(plan, rec, verdict, options))
