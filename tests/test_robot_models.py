@@ -243,3 +243,18 @@ def test_replay_touches_the_ground_with_the_soles_only(robot, feet):
         assert all(c[0].find("geometry/box") is not None for c in with_shapes.values())
     assert set(soles) == {"left", "right"}
     del model
+
+
+def test_robot_replay_settings_apply_where_the_command_line_gave_none():
+    from hwpg_cli.simulate.replay import ReplayOptions
+    from hwpg_cli.simulate.robot_settings import with_robot_settings
+
+    spec = load_robot_spec("g1")
+    assert spec.replay == {"solver_iterations": 60}
+    assert with_robot_settings(ReplayOptions(), spec).solver_iterations == 60
+    given = ReplayOptions(solver_iterations=25, robot_may_set=("kp", "kd"))
+    assert with_robot_settings(given, spec).solver_iterations == 25
+    assert with_robot_settings(ReplayOptions(), load_robot_spec("talos")) == ReplayOptions()
+    for bad, key in (("solver_iterations = 0", "replay.solver_iterations"), ("gains = 1.0", "replay.gains")):
+        with pytest.raises(RobotFileError, match=key):
+            parse_robot_spec(G1_TEXT.replace("solver_iterations = 60", bad), "g1-edited.toml")
