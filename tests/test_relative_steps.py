@@ -56,7 +56,8 @@ def test_steps_errors_are_located():
 
 def test_robot_walk_table_sets_defaults_the_script_overrides():
     spec = load_robot_spec("g1")
-    assert spec.walk == {"comheight": 0.62, "singlesupporttime": 0.6, "doublesupporttime": 0.2, "stepheight": 0.04}
+    assert spec.walk == {"comheight": 0.62, "singlesupporttime": 0.6, "doublesupporttime": 0.1, "stepheight": 0.04,
+                         "armparameters": 0.0}
     state = parse_text(":supportfoot -1 :steps 0.1 0 0 :lastsupport :finish\n", "w.txt",
                        state=walk_defaults_state(spec, "w.txt"))
     assert state.values["comheight"] == 0.62 and state.values["singlesupporttime"] == 0.6
