@@ -76,7 +76,7 @@ def _plan_text(name: str, text: str, out: Path, spec: Any, overrides: tuple[str,
 
         progress.stage("validation")
         report = run_checks(*inputs_from_datasets(datasets, attrs, groups), robot=getattr(result, "robot", None))
-        lines = report.summary_lines()
+        lines = report.summary_lines(timings=options.verbose)
         report_lines = lines if options.verbose else [lines[0]] + [ln for ln in lines[1:] if "FAIL" in ln[:8]]
         if options.strict and not report.passed:
             failed = "; ".join(f"{c.name}: {c.message}" for c in report.failed)

@@ -123,11 +123,14 @@ def make_jobs(scripts: Iterable[Path], outdir: Path | None, single_output: Path 
 def failed_result(job: Job, exc: BaseException, duration: float = 0.0, worker: str = "") -> JobResult:
     """The row of a job that ended with ``exc``: its exit code, verdict and one-line error."""
     if isinstance(exc, HwpgError):
-        msg = str(exc) if isinstance(exc, ScriptError) else f"hwpg: error: {exc}"
+        text = str(exc)
+        # an error inside a batch names its script (a script error already starts with it)
+        named = isinstance(exc, ScriptError) or text.startswith(job.script)
+        msg = text if isinstance(exc, ScriptError) else f"hwpg: error: {text if named else f'{job.script}: {text}'}"
         code = exc.exit_code
     else:
         first = str(exc).splitlines()[0] if str(exc) else ""
-        msg, code = f"hwpg: internal error: {type(exc).__name__}: {first}", EXIT_RUNTIME
+        msg, code = f"hwpg: internal error: {job.script}: {type(exc).__name__}: {first}", EXIT_RUNTIME
     return JobResult(job.script, job.output, job.label, code, VERDICTS[code], duration, 0, msg, worker=worker)
 
 

@@ -105,6 +105,10 @@ def main(argv: list[str] | None = None) -> None:
         cli.main(args=args, prog_name="hwpg", standalone_mode=False)
     except click.exceptions.Exit as exc:
         code = exc.exit_code
+    except click.UsageError as exc:  # one line, like every other error (click's own takes four)
+        command = exc.ctx.command_path if exc.ctx is not None else "hwpg"
+        click.echo(f"{command}: error: {exc.format_message()} (see '{command} --help')", err=True)
+        code = exc.exit_code
     except click.ClickException as exc:
         exc.show()
         code = exc.exit_code

@@ -44,7 +44,8 @@ PLAN_EPILOG = (
               help="Reject (exit 3, no file) a plan that fails any validation check.")
 @click.option("--no-validate", is_flag=True, help="Skip the validation checks (no /validation group).")
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing on success.")
-@click.option("-v", "--verbose", is_flag=True, help="Print every validation check, not only the failed ones.")
+@click.option("-v", "--verbose", is_flag=True,
+              help="Print every validation check, not only the failed ones, and what each cost.")
 @click.option("--debug", is_flag=True, hidden=True)
 def plan(scripts: tuple[Path, ...], output: str | None, robot: str | None, overrides: tuple[str, ...],
          sweeps: tuple[str, ...], jobs: int | None, fail_fast: bool, keep_going: bool, summary_path: Path | None,
@@ -71,6 +72,11 @@ def plan(scripts: tuple[Path, ...], output: str | None, robot: str | None, overr
     if strict and no_validate:
         raise OptionError("--strict needs the validation: drop --no-validate")
     options = PlanOptions(validate=not no_validate, strict=strict, verbose=verbose, progress=not quiet)
+    if Path("-") in scripts:
+        from hwpg_cli.cli.plan_stdin import plan_stdin
+
+        plan_stdin(scripts, sweeps, output, robot, overrides, options, quiet)
+        return
     job_list = make_jobs(scripts, outdir, single, overrides, sweeps)
     from hwpg_cli.io.atomic import check_output_path
 

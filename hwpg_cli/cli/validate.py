@@ -31,8 +31,8 @@ VALIDATE_EPILOG = (
               help="1: check every leg collision pair at every sample; otherwise conservative advancement "
                    "(the same collisions and minimum, far fewer distances).")
 @click.option("--no-collision", is_flag=True, help="Skip the self-collision check (the slowest).")
-@click.option("-v", "--verbose", is_flag=True, help="Also print what each check cost.")
-@click.option("-q", "--quiet", is_flag=True, help="Print only the verdict line.")
+@click.option("-v", "--verbose", is_flag=True, help="Print every check, not only the failed ones, and what each cost.")
+@click.option("-q", "--quiet", is_flag=True, help="Print nothing on success (with --strict the exit code says it all).")
 @click.option("--debug", is_flag=True, hidden=True)
 def validate(files: tuple[Path, ...], strict: bool, no_write: bool, collision_stride: int, no_collision: bool,
              verbose: bool, quiet: bool, debug: bool) -> None:
@@ -49,9 +49,11 @@ def validate(files: tuple[Path, ...], strict: bool, no_write: bool, collision_st
     for path in files:
         report = validate_file(path, write=False, thresholds=thresholds)
         lines = report.summary_lines(timings=verbose)
-        prefix = f"{path}: " if len(files) > 1 or quiet else ""
-        click.echo(prefix + lines[0])
+        if not verbose:  # as hwpg plan: the verdict and the failed checks
+            lines = [lines[0]] + [ln for ln in lines[1:] if "FAIL" in ln[:8]]
+        prefix = f"{path}: " if len(files) > 1 else ""
         if not quiet:
+            click.echo(prefix + lines[0])
             for line in lines[1:]:
                 click.echo(line)
         if not no_write:
