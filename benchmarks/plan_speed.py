@@ -7,12 +7,16 @@ Three figures per walk:
 - per stage (median of the repeats), in-process, the robot model already loaded;
 - the whole plan in-process (parse, plan, write the HDF5 file);
 - the validation checks that ``hwpg plan`` runs after planning (``--no-validate`` skips them);
-- ``hwpg plan`` of a trivial script from a cold process (imports and validation included).
+- ``hwpg plan`` of a trivial script from a cold process (imports and validation included);
+- ``hwpg plan`` of the 60 s walk by process CPU time minus that of a one-step plan, with and
+  without validation (the real-time ratio a sweep pays), best and median of the runs.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -64,7 +68,8 @@ def bench(name: str, text: str, robot, spec, repeat: int) -> None:
         print(f"{key:<28}{statistics.median(s[key] for s in stages) * 1e3:>10.1f}")
     wall, cpu = statistics.median(walls), statistics.median(cpus)
     print(f"{'whole plan + HDF5 write':<28}{wall * 1e3:>10.1f}   (CPU {cpu * 1e3:.1f} ms)")
-    print(f"=> {duration / wall:.0f} s of motion planned per s of compute (wall), {duration / cpu:.0f} (CPU)")
+    print(f"=> {duration / wall:.0f} s of motion planned per s of compute (wall), {duration / cpu:.0f} (CPU); "
+          f"best run {duration / min(walls):.0f}x (wall), {duration / min(cpus):.0f}x (CPU)")
     from hwpg_cli.validation import inputs_from_datasets, run_checks
 
     contents = plan_contents(result, text, name)
@@ -72,6 +77,41 @@ def bench(name: str, text: str, robot, spec, repeat: int) -> None:
     t = time.perf_counter()
     report = run_checks(*inputs_from_datasets(contents[1], contents[0], contents[2]), robot=robot)
     print(f"{'validation (8 checks)':<28}{(time.perf_counter() - t) * 1e3:>10.1f}   ({report.verdict_line()})")
+
+
+def cli_cpu(script: Path, out: Path, *options: str) -> float:
+    """Process CPU time (user + system) of one ``hwpg plan`` subprocess [s]."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    subprocess.run([sys.executable, "-m", "hwpg_cli", "plan", str(script), "-o", str(out), "-q", *options],
+                   cwd=ROOT, check=True)
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+
+
+def cli_ratios(repeat: int) -> None:
+    """Real-time ratio of ``hwpg plan`` by process CPU: the 60 s walk minus a trivial one-step plan."""
+    with tempfile.TemporaryDirectory() as d:
+        trivial, walk = Path(d) / "trivial.txt", Path(d) / "walk60.txt"
+        trivial.write_text(":stepseq 0.0 -0.085 0.0 0.0 0.17 0.0\n")
+        walk.write_text(long_walk(60.0))
+        duration = None
+        rows: dict[str, list[float]] = {"default (validation)": [], "--no-validate": []}
+        for _ in range(repeat):  # interleaved: the load of a shared machine hits every figure alike
+            for label, opts in (("default (validation)", ()), ("--no-validate", ("--no-validate",))):
+                base = cli_cpu(trivial, Path(d) / "t.h5", *opts)
+                long = cli_cpu(walk, Path(d) / "w.h5", *opts)
+                rows[label].append(long - base)
+            if duration is None:
+                import h5py
+
+                with h5py.File(Path(d) / "w.h5", "r") as f:
+                    duration = float(f["time"][-1])
+    print(f"\n## hwpg plan, process CPU of the 60 s walk minus a one-step plan ({repeat} runs, "
+          f"load average {os.getloadavg()[0]:.1f})")
+    for label, cpu in rows.items():
+        ratios = sorted(duration / c for c in cpu)
+        print(f"{label:<22} CPU {min(cpu):.2f}–{max(cpu):.2f} s  => {ratios[-1]:.0f}x real time best, "
+              f"{statistics.median(ratios):.0f}x median")
 
 
 def cold_process() -> float:
@@ -99,6 +139,7 @@ def main() -> None:
     bench("talos-listing1", (ROOT / "commands/talos-listing1.txt").read_text(), robot, spec, args.repeat)
     bench("talos-60s", long_walk(60.0), robot, spec, max(1, args.repeat // 2))
     print(f"\nhwpg plan of a trivial script from a cold process: {cold_process():.2f} s (best of 3)")
+    cli_ratios(max(2, args.repeat // 2))
 
 
 if __name__ == "__main__":

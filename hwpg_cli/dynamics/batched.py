@@ -19,7 +19,7 @@ import numpy as np
 from hwpg_cli.dynamics.tree import FREE_FLYER, PRISMATIC, KinematicTree, TreeJoint
 
 #: samples per chunk: numpy's per-call cost stays small, the working set bounded
-CHUNK = 8192
+CHUNK = 2048
 
 
 def quat_to_rotation(quat: np.ndarray) -> np.ndarray:

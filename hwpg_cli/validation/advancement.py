@@ -37,7 +37,7 @@ from hwpg_cli.dynamics.tree import KinematicTree, frozen
 #: GJK's tolerance (1e-6 m) on the measured distance the level comes from
 SLACK = 1e-5
 #: samples per chunk of the vectorised bounds
-CHUNK = 2048
+CHUNK = 8192
 #: a separating-axis bound evaluates the support function exactly every ANCHOR samples
 ANCHOR = 8
 

@@ -119,8 +119,11 @@ class CollisionModel:
             norm = np.linalg.norm(gap, axis=1, keepdims=True)
             return np.array([r.min_distance for r in res]), gap / np.where(norm > 0.0, norm, 1.0)
 
-        geo = PairGeometry(self.pairs, self.sphere_joint, self.sphere_centre, self.sphere_radius,
-                           tuple(support_of(g) for g in gm.geometryObjects))
+        geo = getattr(self, "_pair_geometry", None)
+        if geo is None:  # built once per model: the support functions transform every hull vertex
+            geo = self._pair_geometry = PairGeometry(self.pairs, self.sphere_joint, self.sphere_centre,
+                                                     self.sphere_radius,
+                                                     tuple(support_of(g) for g in gm.geometryObjects))
         m = advance(kinematic_tree(model), geo, q, measure, float(level), threshold)
         best = np.where(m.best <= m.level + SLACK, m.best, np.nan)  # exact up to the level (advancement.py)
         return best, m.which, {"seconds": _time.perf_counter() - t0, "measured": m.count, "samples": m.samples,
