@@ -72,6 +72,20 @@ class JointLimitExceeded(PlanRejected):
         self.joint = joint
 
 
+class ValidationFailed(PlanRejected):
+    """The plan was written but fails a validation check: exit 3 (``hwpg plan --lenient``: 0).
+
+    Attributes:
+        summary: the plan's usual summary lines, for the command line to print before the error.
+        samples: rows of the written plan.
+    """
+
+    def __init__(self, message: str, summary: str = "", samples: int = 0):
+        super().__init__(message)
+        self.summary = summary
+        self.samples = samples
+
+
 class BatchFailed(HwpgError):
     """Some plans of a batch failed; the exit code says the worst kind (1, then 2, then 3)."""
 

@@ -11,17 +11,22 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from hwpg_cli.errors import PlanRejected
+from hwpg_cli.errors import PlanRejected, ValidationFailed
 
 
 @dataclass(frozen=True)
 class PlanOptions:
-    """What happens after planning: validation, strictness, verbosity."""
+    """What happens after planning: validation, strictness, verbosity.
+
+    A plan that fails a check is written and raises :class:`ValidationFailed` (exit 3);
+    ``strict``: it is not written (:class:`PlanRejected`); ``lenient``: it is a success.
+    """
 
     validate: bool = True
     strict: bool = False
     verbose: bool = False
     progress: bool = False  # a progress line on stderr when it is a terminal (one plan, not -q)
+    lenient: bool = False
 
 
 def plan_one(script: Path, out: Path, spec: Any, overrides: tuple[str, ...], robot: Any = None,
@@ -70,6 +75,7 @@ def _plan_text(name: str, text: str, out: Path, spec: Any, overrides: tuple[str,
     result = gen.run()
     attrs, datasets, groups = plan_contents(result, text, Path(name).name)
     report_lines: list[str] = []
+    report = None
     t_check = time.perf_counter()
     if options.validate:
         from hwpg_cli.validation import inputs_from_datasets, run_checks
@@ -90,7 +96,12 @@ def _plan_text(name: str, text: str, out: Path, spec: Any, overrides: tuple[str,
     elapsed = time.perf_counter() - t0
     line = summary(shown or out, result, elapsed - t_check)
     line += f", validated in {t_check:.2f} s" if options.validate else ""
-    return result, "\n".join([line] + report_lines)
+    text = "\n".join([line] + report_lines)
+    if report is not None and not report.passed and not options.lenient:
+        from hwpg_cli.validation.verdict import failure_message
+
+        raise ValidationFailed(failure_message(shown or out, report), text, int(result.time.shape[0]))
+    return result, text
 
 
 def summary(out: Path, r: Any, elapsed: float) -> str:

@@ -13,6 +13,11 @@ from conftest import DATA, ROOT
 SCRIPTS = sorted((ROOT / "commands").glob("*.txt"))
 
 
+#: scripts that reproduce jrl-walkgen exactly (:zmpsmoothing jrl-walkgen, said in their header): with the
+#: 20 ms double support its smoothed reference is outside the new sole just after each lift-off
+JRL_WALKGEN = {"hrp2-listing1.txt", "hrp2-straightwalking.txt"}
+
+
 def robot_of(script) -> str:
     # The file name says the robot: hrp2-* scripts are for the point-mass HRP-2.
     return "hrp2-lipm" if script.name.startswith("hrp2-") else "talos"
@@ -32,10 +37,15 @@ def test_script_has_a_header_saying_what_it_shows(script):
     assert any("hwpg plan" in ln for ln in header)
 
 
+def options_of(script) -> tuple[str, ...]:
+    # the scripts that reproduce jrl-walkgen fail zmp_support (exit 3): planned with --lenient to look at them
+    return ("--robot", robot_of(script), *(("--lenient",) if script.name in JRL_WALKGEN else ()))
+
+
 @pytest.mark.parametrize("script", SCRIPTS, ids=lambda p: p.name)
 def test_script_plans_on_its_robot(planned, script):
     robot = robot_of(script)
-    path = planned(f"commands/{script.name}", "--robot", robot)
+    path = planned(f"commands/{script.name}", *options_of(script))
     with h5py.File(path, "r") as f:
         assert f.attrs["robot"] == robot
         assert f.attrs["script"] == script.read_text()
@@ -49,11 +59,6 @@ def test_script_plans_on_its_robot(planned, script):
         assert f.attrs["multibody"] == (robot == "talos")
 
 
-#: scripts that reproduce jrl-walkgen exactly (:zmpsmoothing jrl-walkgen, said in their header): with the
-#: 20 ms double support its smoothed reference is outside the new sole just after each lift-off
-JRL_WALKGEN = {"hrp2-listing1.txt", "hrp2-straightwalking.txt"}
-
-
 def _checks(path) -> dict[str, dict]:
     with h5py.File(path, "r") as f:
         return {c["name"]: c for c in json.loads(f["validation"].attrs["checks"])}
@@ -61,7 +66,7 @@ def _checks(path) -> dict[str, dict]:
 
 @pytest.mark.parametrize("script", SCRIPTS, ids=lambda p: p.name)
 def test_script_passes_every_check_on_its_robot(planned, script):
-    checks = _checks(planned(f"commands/{script.name}", "--robot", robot_of(script)))
+    checks = _checks(planned(f"commands/{script.name}", *options_of(script)))
     # the point-mass HRP-2 has no joints: the joint and collision checks do not apply to it
     applicable = {n: c for n, c in checks.items() if c["status"] != "skip"}
     assert len(applicable) == (3 if robot_of(script) == "hrp2-lipm" else 8)
@@ -72,8 +77,8 @@ def test_script_passes_every_check_on_its_robot(planned, script):
         assert set(failed) == {"zmp_support"}, failed
         # the number: the reference's worst margin, recomputed from the file's own feet
         value = checks["zmp_support"]["value"]
-        assert value == pytest.approx(_file_reference_margin(planned(f"commands/{script.name}", "--robot",
-                                                                     robot_of(script))), abs=1e-9)
+        path = planned(f"commands/{script.name}", *options_of(script))
+        assert value == pytest.approx(_file_reference_margin(path), abs=1e-9)
         assert value < -0.05
     else:
         assert not failed, failed
@@ -136,7 +141,8 @@ def _signed_distance(hull, p: np.ndarray) -> float:
 def test_jrl_walkgen_scripts_fail_zmp_support_by_jrl_walkgens_own_number(planned):
     # hrp2-straightwalking reproduces jrl-walkgen's dump: its failure is the dump's own excursion,
     # recomputed here from the dump's ZMP reference and feet (HRP-2's sole, 0.2172 m x 0.138 m)
-    value = _checks(planned("commands/hrp2-straightwalking.txt", "--robot", "hrp2-lipm"))["zmp_support"]["value"]
+    value = _checks(planned("commands/hrp2-straightwalking.txt", "--robot", "hrp2-lipm", "--lenient"))[
+        "zmp_support"]["value"]
     # the references agree to 2 mm at worst (test_conformance.py)
     assert value == pytest.approx(_dump_reference_margin(), abs=2e-3)
     assert value < -0.05

@@ -27,7 +27,7 @@ def dump() -> np.ndarray:
 
 @pytest.fixture(scope="module")
 def plan(planned):
-    with h5py.File(planned("commands/hrp2-straightwalking.txt", "--robot", "hrp2-lipm"), "r") as f:
+    with h5py.File(planned("commands/hrp2-straightwalking.txt", "--robot", "hrp2-lipm", "--lenient"), "r") as f:
         yield {k: f[k][()] for k in ("time", "com/position", "com/velocity", "com/yaw", "zmp/reference",
                                      "zmp/target_waist", "feet/left/position", "feet/right/position",
                                      "feet/left/yaw", "feet/right/yaw")}

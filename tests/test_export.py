@@ -137,7 +137,7 @@ def test_optionaldata_contacts_and_remaining_times(hrpsys, walk):
 
 
 def test_hrpsys_of_a_point_mass_plan_is_refused_and_csv_works(planned, tmp_path):
-    pm = planned("commands/hrp2-listing1.txt", "--robot", "hrp2-lipm")
+    pm = planned("commands/hrp2-listing1.txt", "--robot", "hrp2-lipm", "--lenient")
     r = run_hwpg("export", pm, "--format", "hrpsys", "-o", tmp_path / "pm")
     assert r.returncode == 2
     assert r.stderr.count("\n") == 1 and "needs joint" in r.stderr and "csv" in r.stderr

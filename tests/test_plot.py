@@ -12,7 +12,7 @@ import pytest
 import trajectory_builder as tb
 
 REPO = Path(__file__).resolve().parent.parent
-ALL = ["com_zmp_xy", "top_view", "feet", "zmp_error", "leg_joints", "simulation"]
+ALL = ["com_zmp_xy", "top_view", "feet", "zmp_error", "leg_joints", "validation", "simulation"]
 
 
 def hwpg(*args, timeout: float = 120) -> subprocess.CompletedProcess:

@@ -135,7 +135,7 @@ def test_listing1_as_printed_tracks_as_well_as_jrl_walkgens_smoothing(planned):
     # least as closely as it tracks jrl-walkgen's own smoothed reference on the same walk (the
     # reference the pipeline was built and checked for: 7.1 mm at worst).
     errors = []
-    for options in ((), ("--set", "zmpsmoothing=jrl-walkgen")):
+    for options in ((), ("--set", "zmpsmoothing=jrl-walkgen", "--lenient")):
         walk = _load(planned("commands/talos-listing1.txt", *options))
         errors.append(np.linalg.norm(walk["zmp/multibody"] - walk["zmp/reference"], axis=1).max())
         if not options:
@@ -149,7 +149,7 @@ def test_jrl_walkgen_smoothing_leaves_the_polygon_only_just_after_liftoff(planne
     # jrl-walkgen's smoothed heuristic trails a 20 ms ZMP transfer by about 15 ms:
     # the reference, and so the multibody ZMP, reaches the new support foot up to
     # three samples after the other foot has lifted (docs/differences.md).
-    walk = _load(planned("commands/talos-listing1.txt", "--set", "zmpsmoothing=jrl-walkgen"))
+    walk = _load(planned("commands/talos-listing1.txt", "--set", "zmpsmoothing=jrl-walkgen", "--lenient"))
     T = walk["time"][0]
     for key in ("zmp/reference", "zmp/multibody"):
         outside = walk["time"][_margins(walk, key) <= 0.0]

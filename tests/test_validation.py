@@ -26,7 +26,7 @@ ALL_CHECKS = {"zmp_support", "joint_limits", "joint_velocities", "stance_sliding
 @pytest.fixture(scope="module")
 def plan20(planned):
     """Listing 1 as printed (20 ms double support) with jrl-walkgen's lagging ZMP smoothing: a failing plan."""
-    return planned(SCRIPT, "--set", "zmpsmoothing=jrl-walkgen")
+    return planned(SCRIPT, "--set", "zmpsmoothing=jrl-walkgen", "--lenient")
 
 
 @pytest.fixture(scope="module")
@@ -136,7 +136,7 @@ def test_joint_on_its_limit_in_the_reference_pose_is_tolerated(report50):
 
 
 def test_point_mass_plan_checks_the_zmp_reference(planned, tmp_path):
-    path = _copy(planned("commands/hrp2-listing1.txt", "--robot", "hrp2-lipm"), tmp_path)
+    path = _copy(planned("commands/hrp2-listing1.txt", "--robot", "hrp2-lipm", "--lenient"), tmp_path)
     report = validate_file(path)
     assert report.zmp_source == "zmp/reference"
     assert "ZMP reference" in report["zmp_support"].message

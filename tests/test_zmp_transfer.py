@@ -80,7 +80,8 @@ def test_default_reference_turning_and_with_each_steps_timing(planned, script):
 
 def test_jrl_walkgen_smoothing_trails_a_short_double_support(planned):
     # the named choice reproduces the documented lag: outside the new sole just after lift-off
-    d = _load(planned("commands/talos-listing1.txt", "--robot", "hrp2-lipm", "--set", "zmpsmoothing=jrl-walkgen"))
+    d = _load(planned("commands/talos-listing1.txt", "--robot", "hrp2-lipm", "--set", "zmpsmoothing=jrl-walkgen",
+                      "--lenient"))
     m = margins(d)
     assert m.min() < -0.03
     outside = np.flatnonzero(m <= 0)
@@ -94,8 +95,9 @@ def test_robot_default_and_script_choice(planned):
     # the script's choice wins over the robot's
     assert load_robot_spec("hrp2-lipm").zmp_smoothing == "jrl-walkgen"
     assert load_robot_spec("talos").zmp_smoothing == "support"
-    plain = _load(planned("commands/talos-listing1.txt", "--robot", "hrp2-lipm"))["zmp/reference"]
-    jrl = _load(planned("commands/talos-listing1.txt", "--robot", "hrp2-lipm", "--set", "zmpsmoothing=jrl-walkgen"))
+    plain = _load(planned("commands/talos-listing1.txt", "--robot", "hrp2-lipm", "--lenient"))["zmp/reference"]
+    jrl = _load(planned("commands/talos-listing1.txt", "--robot", "hrp2-lipm", "--set", "zmpsmoothing=jrl-walkgen",
+                      "--lenient"))
     sup = _load(planned("commands/talos-listing1.txt", "--robot", "hrp2-lipm", "--set", "zmpsmoothing=support"))
     np.testing.assert_array_equal(plain, jrl["zmp/reference"])
     assert np.abs(plain - sup["zmp/reference"]).max() > 0.01

@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import Any, Protocol
 
 from hwpg_cli.batch.jobs import Job, JobResult, failed_result
-from hwpg_cli.errors import EXIT_OK, EXIT_REJECTED, TrajectoryFileError
+from hwpg_cli.errors import EXIT_OK, EXIT_REJECTED, TrajectoryFileError, ValidationFailed
 from hwpg_cli.planning import PlanOptions
 
 
@@ -125,19 +125,25 @@ class PlanWork:
 
         job, t0 = task.job, time.perf_counter()
         spec = self.specs.get(job.script, self.spec)
+        failure: ValidationFailed | None = None
         with scratch() as d:
             out = d / "plan.h5"
             # no per-plan progress line: the batch draws its own, and workers share the terminal
             options = replace(self.options, progress=False)
-            result, line = plan_text(job.script, task.source.decode(), out, spec, job.overrides,
-                                     _cached_robot(spec), options, shown=Path(job.output))
-            _remember_robot(spec, getattr(result, "robot", None))
+            try:
+                result, line = plan_text(job.script, task.source.decode(), out, spec, job.overrides,
+                                         _cached_robot(spec), options, shown=Path(job.output))
+                _remember_robot(spec, getattr(result, "robot", None))
+                samples = int(result.time.shape[0])
+            except ValidationFailed as exc:  # written, but invalid: exit 3, the file is kept
+                failure, line, samples = exc, exc.summary, exc.samples
             contents = out.read_bytes()
         first, *rest = line.split("\n")
         verdict_line = rest[0].removeprefix("validation: ") if rest else ""
-        row = JobResult(job.script, job.output, job.label, EXIT_OK, "ok", time.perf_counter() - t0,
-                        int(result.time.shape[0]), first, verdict_line, tuple(rest), worker=worker_name(),
-                        robot=spec.name)
+        code, verdict = (EXIT_OK, "ok") if failure is None else (EXIT_REJECTED, "invalid")
+        message = first if failure is None else f"hwpg: error: {failure}"
+        row = JobResult(job.script, job.output, job.label, code, verdict, time.perf_counter() - t0,
+                        samples, message, verdict_line, tuple(rest), worker=worker_name(), robot=spec.name)
         return Outcome(row, contents)
 
 
@@ -213,7 +219,8 @@ class SweepWork:
         text = simulation_text(verdict)
         r = planned.result
         message = f"{r.output}: the robot {text} in simulation" if verdict.fell else r.message
-        row = replace(r, exit_code=EXIT_REJECTED if verdict.fell else EXIT_OK,
-                      verdict="fell" if verdict.fell else "ok", duration=r.duration + time.perf_counter() - t0,
+        # standing does not make an invalid plan valid: it keeps its exit code and verdict
+        row = replace(r, exit_code=EXIT_REJECTED if verdict.fell else r.exit_code,
+                      verdict="fell" if verdict.fell else r.verdict, duration=r.duration + time.perf_counter() - t0,
                       message=message, simulation=text, details=(*r.details, f"simulation: {text}"))
         return Outcome(row, contents)

@@ -19,8 +19,12 @@ PLAN_EPILOG = (
     "  hwpg plan walk.txt --sweep stepheight=0.03:0.09:0.02 --sweep singlesupporttime=0.7,0.8 -o sweep/\n"
     "\b\nExit codes: 0 success (every job), 1 unexpected error, 2 bad input (script,\n"
     "robot file, option), 3 physically unacceptable plan (unreachable foot, joint\n"
-    "limit). In a batch: 1 if any job hit an unexpected error, else 2 if any had bad\n"
-    "input, else 3 if any was rejected. 'hwpg commands' lists the command language."
+    "limit, or a failed validation check). In a batch: 1 if any job hit an unexpected\n"
+    "error, else 2 if any had bad input, else 3 if any was rejected or invalid.\n"
+    "\b\nThe file is written when the plan succeeds, and when it fails a validation\n"
+    "check (exit 3, so that 'hwpg plot' and 'hwpg validate' show where; --lenient:\n"
+    "exit 0; --strict: no file). It is not written on bad input, on a rejected plan\n"
+    "or on an error. 'hwpg commands' lists the command language."
 )
 
 
@@ -41,16 +45,19 @@ PLAN_EPILOG = (
 @click.option("--simulate", is_flag=True,
               help="Replay each plan in pybullet too (hwpg simulate's defaults); the summary says which stood.")
 @click.option("--strict", is_flag=True,
-              help="Reject (exit 3, no file) a plan that fails any validation check.")
+              help="Reject a plan that fails any validation check without writing its file (exit 3).")
+@click.option("--lenient", is_flag=True,
+              help="Exit 0 even if a validation check fails (the file is written and the summary says FAIL).")
 @click.option("--no-validate", is_flag=True, help="Skip the validation checks (no /validation group).")
-@click.option("-q", "--quiet", is_flag=True, help="Print nothing on success.")
+@click.option("-q", "--quiet", is_flag=True,
+              help="Print nothing on success; errors (a failed check too) still go to stderr.")
 @click.option("-v", "--verbose", is_flag=True,
               help="Print every validation check, not only the failed ones, and what each cost.")
 @click.option("--debug", is_flag=True, hidden=True)
 def plan(scripts: tuple[Path, ...], output: str | None, robot: str | None, overrides: tuple[str, ...],
          sweeps: tuple[str, ...], jobs: int | None, fail_fast: bool, keep_going: bool, summary_path: Path | None,
-         scheduler: str | None, simulate: bool, strict: bool, no_validate: bool, quiet: bool, verbose: bool,
-         debug: bool) -> None:
+         scheduler: str | None, simulate: bool, strict: bool, lenient: bool, no_validate: bool, quiet: bool,
+         verbose: bool, debug: bool) -> None:
     """Plan the walk of each command SCRIPT and write its trajectory file (HDF5).
 
     The pipeline is jrl-walkgen's: footsteps, ZMP reference, feet, CoM by
@@ -71,7 +78,10 @@ def plan(scripts: tuple[Path, ...], output: str | None, robot: str | None, overr
     outdir = Path(output) if output is not None and folder else None
     if strict and no_validate:
         raise OptionError("--strict needs the validation: drop --no-validate")
-    options = PlanOptions(validate=not no_validate, strict=strict, verbose=verbose, progress=not quiet)
+    if strict and lenient:
+        raise OptionError("--strict and --lenient exclude each other")
+    options = PlanOptions(validate=not no_validate, strict=strict, verbose=verbose, lenient=lenient,
+                          progress=not quiet)
     if Path("-") in scripts:
         from hwpg_cli.cli.plan_stdin import plan_stdin
 
@@ -87,8 +97,11 @@ def plan(scripts: tuple[Path, ...], output: str | None, robot: str | None, overr
     spec, specs = robots_of_scripts([job.script for job in job_list], robot)  # --robot, else each :robot
     if len(job_list) == 1 and summary_path is None and scheduler is None and not simulate:
         first = job_list[0]
-        _, line = plan_one(Path(first.script), Path(first.output), specs.get(first.script, spec), first.overrides,
-                           options=options)
+        from hwpg_cli.validation.verdict import summary_before_failure
+
+        with summary_before_failure(quiet, click.echo):
+            _, line = plan_one(Path(first.script), Path(first.output), specs.get(first.script, spec),
+                               first.overrides, options=options)
         if not quiet:
             click.echo(line)
         return

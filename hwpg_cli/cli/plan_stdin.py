@@ -42,6 +42,9 @@ def plan_stdin(scripts: tuple[Path, ...], sweeps: tuple[str, ...], output: str |
                           file=STDIN_NAME)
     text = decode_script(data, STDIN_NAME)
     spec = script_robot_spec("-", text, robot, {})
-    _, line = plan_text(STDIN_NAME, text, out, spec, overrides, options=options)
+    from hwpg_cli.validation.verdict import summary_before_failure
+
+    with summary_before_failure(quiet, click.echo):
+        _, line = plan_text(STDIN_NAME, text, out, spec, overrides, options=options)
     if not quiet:
         click.echo(line)

@@ -10,8 +10,9 @@ from hwpg_cli.errors import BadInput, OptionError
 
 EPILOG = (
     "\b\nFigures (file names): com_zmp_xy, top_view, feet, zmp_error, leg_joints,\n"
+    "validation (ZMP margin and joint velocities, failing samples marked),\n"
     "simulation (when the file has a /simulation group). A point-mass plan gets\n"
-    "the first three; the command says what it skipped. See docs/plot.md.\n"
+    "the first three and validation; the command says what it skipped. See docs/plot.md.\n"
     "\b\nExit codes: 0 written, 2 bad input (not an hwpg trajectory, unknown\n"
     "format_version, truncated or corrupt file, bad option): nothing is written."
 )

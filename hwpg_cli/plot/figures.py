@@ -16,6 +16,8 @@ from hwpg_cli.plot.simulation import draw_simulation
 from hwpg_cli.plot.style import DEFAULT_DPI, FIGSIZE, RC
 from hwpg_cli.plot.timeseries import draw_com_zmp_xy, draw_feet, draw_zmp_error
 from hwpg_cli.plot.topview import draw_top_view
+from hwpg_cli.plot.validation import draw_validation
+from hwpg_cli.plot.validation import unavailable as _needs_validation
 
 FORMATS = ("png", "pdf", "svg")
 
@@ -60,6 +62,8 @@ FIGURES: tuple[FigureSpec, ...] = (
     FigureSpec("zmp_error", "|ZMP_mb - ZMP_ref| before and after the second stage (max, RMS)",
                draw_zmp_error, _needs_multibody_zmp),
     FigureSpec("leg_joints", "leg joint trajectories against their limits", draw_leg_joints, _needs_joints),
+    FigureSpec("validation", "what the checks measure: ZMP margin to the support polygon, joint velocities against "
+               "their limits; failing samples in red", draw_validation, _needs_validation),
     FigureSpec("simulation", "pybullet replay: simulated base and CoP against the planned CoM and ZMP",
                draw_simulation, _needs_simulation),
 )

@@ -9,8 +9,8 @@ def _mm(x: float) -> str:
     return "n/a" if not np.isfinite(x) else f"{x * 1e3:.1f} mm"
 
 
-def format_table(plan, rec, verdict, options, written: str) -> str:
-    """A few aligned lines: the verdict and the numbers behind it."""
+def format_table(plan, rec, verdict, options, written: str, validation: str = "") -> str:
+    """A few aligned lines: the verdict and the numbers behind it (``validation``: the plan's stored verdict)."""
     e = verdict.final_base_error
     speed = rec.simulated_time / rec.wall_time if rec.wall_time > 0 else float("inf")
     rows = [
@@ -34,6 +34,8 @@ def format_table(plan, rec, verdict, options, written: str) -> str:
             if verdict.max_slip_side and verdict.max_slip >= 5e-5 else "")),
         ("written", written),
     ]
+    if validation:
+        rows.insert(1, ("validation", validation))
     width = max(len(k) for k, _ in rows)
     head = f"hwpg simulate: {plan.path.name} ({plan.script_name}, robot {plan.robot.name})"
     return "\n".join([head] + [f"  {k:<{width}}  {v}" for k, v in rows])

@@ -88,7 +88,9 @@ def simulate_file(path: Path, output: Path | None, options: ReplayOptions, pictu
         if pictures.gif is not None:
             written += f", {pictures.gif}"
     if not quiet:
-        echo(format_table(plan, rec, verdict, options, written))
+        from hwpg_cli.validation.verdict import simulation_note
+
+        echo(format_table(plan, rec, verdict, options, written, simulation_note(Path(path))))
     if verdict.fell:
         raise PlanRejected(f"{Path(path).name}: the robot fell at t = {verdict.fell_at:.2f} s "
                            f"({verdict.fall_reason}); results in {written}")
