@@ -87,9 +87,16 @@ def test_batch_verdict_column_and_exit_code(tmp_path):
     out.mkdir()
     r = run_hwpg("plan", good, bad, "-o", out, "-j", "2", "--summary", out / "s.json", timeout=600)
     assert r.returncode == 3
-    rows = {ln.split()[0]: ln.split() for ln in r.stdout.splitlines() if ln.startswith(("good.txt", "bad.txt"))}
-    assert rows["good.txt"][2:4] == ["0", "ok"]
-    assert rows["bad.txt"][2:4] == ["3", "invalid"] and "(zmp_support)" in rows["bad.txt"]
+    lines = r.stdout.splitlines()
+    head = next(ln for ln in lines if ln.startswith("script"))
+    rows = {ln.split()[0]: ln for ln in lines if ln.startswith(("good.txt", "bad.txt"))}
+
+    def cell(row: str, column: str) -> str:
+        return row[head.index(column):].split()[0]
+
+    assert (cell(rows["good.txt"], "exit"), cell(rows["good.txt"], "verdict")) == ("0", "ok")
+    assert (cell(rows["bad.txt"], "exit"), cell(rows["bad.txt"], "verdict")) == ("3", "invalid")
+    assert "FAIL (zmp_support)" in rows["bad.txt"]
     assert "fails validation (zmp_support)" in r.stderr
     summary = {s["script"].rsplit("/", 1)[-1]: s for s in json.loads((out / "s.json").read_text())}
     assert summary["bad.txt"]["verdict"] == "invalid" and summary["bad.txt"]["exit_code"] == 3
