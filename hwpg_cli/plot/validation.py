@@ -51,7 +51,7 @@ def read_series(path) -> ValidationSeries:
             ds = f["validation/zmp_support"]
             margin, thr = np.asarray(ds[()], dtype=float), float(ds.attrs.get("threshold", 0.0))
             source = _text(f["validation"].attrs.get("zmp_source", ""))
-        ratio, names = None, ()
+        ratio, names = None, tuple[str, ...]()
         if "joints/v" in f and "joints/limits/velocity" in f:
             v = np.abs(np.asarray(f["joints/v"][()], dtype=float)[:, 6:])
             vmax = np.asarray(f["joints/limits/velocity"][()], dtype=float)
@@ -78,10 +78,11 @@ def _mark(ax, t: np.ndarray, y: np.ndarray, bad: np.ndarray, label: str) -> None
 
 
 def _zmp_panel(ax, t: np.ndarray, s: ValidationSeries) -> str:
-    m = s.zmp_margin * 1e3
+    assert s.zmp_margin is not None
+    m = np.asarray(s.zmp_margin) * 1e3
     ax.plot(t, m, lw=1.3, color="k", label=f"margin of /{s.zmp_source or 'zmp'}")
     ax.axhline(s.zmp_threshold * 1e3, color=FAIL_COLOR, ls="--", lw=1.0, label="threshold")
-    bad = np.isfinite(m) & (m < s.zmp_threshold * 1e3)
+    bad = np.asarray(np.isfinite(m) & (m < s.zmp_threshold * 1e3))
     _mark(ax, t, m, bad, f"failing ({int(bad.sum())} samples)")
     ax.set_ylabel("ZMP margin to the\nsupport polygon [mm]")
     legend(ax, loc="lower right", ncols=3)
@@ -89,14 +90,16 @@ def _zmp_panel(ax, t: np.ndarray, s: ValidationSeries) -> str:
 
 
 def _velocity_panel(ax, t: np.ndarray, s: ValidationSeries) -> str:
-    r = s.ratio
+    assert s.ratio is not None
+    r = np.asarray(s.ratio)
     order = np.argsort(-r.max(axis=0))[:SHOWN_JOINTS]
     for j in order:
         ax.plot(t, 100 * r[:, j], lw=1.1, label=f"{s.names[j]} (max {100 * r[:, j].max():.0f} %)")
     ax.axhline(100.0, color=FAIL_COLOR, ls="--", lw=1.0, label="limit")
-    bad = r > 1.0
+    bad = np.asarray(r > 1.0)
     worst = r.max(axis=1)
-    _mark(ax, t, 100 * worst, bad.any(axis=1), f"over a limit ({int(bad.any(axis=1).sum())} samples)")
+    over = np.asarray(bad.any(axis=1))
+    _mark(ax, t, 100 * worst, over, f"over a limit ({int(over.sum())} samples)")
     ax.set_ylabel("|joint velocity| /\nits limit [%]")
     ax.set_ylim(bottom=0.0)
     legend(ax, loc="upper right", ncols=2)
