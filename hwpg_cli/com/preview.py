@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-GRAVITY = 9.81  # [m/s²], as jrl-walkgen's controller
+from hwpg_cli.core.physics import GRAVITY
 
 
 @dataclass(frozen=True)

@@ -13,10 +13,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from hwpg_cli.core.physics import GRAVITY
 from hwpg_cli.dynamics.momentum import momentum_rate
 from hwpg_cli.dynamics.tree import frozen, kinematic_tree
-
-GRAVITY = 9.81  # [m/s²]
 
 
 def multibody_zmp(model, data, q: np.ndarray, v: np.ndarray, a: np.ndarray,

@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from hwpg_cli import __version__
+from hwpg_cli.core.physics import GRAVITY
 from hwpg_cli.io.columns import configuration_columns, velocity_columns
 from hwpg_cli.io.trajectory_file import Dataset, write_trajectory
 from hwpg_cli.pipeline import PlanResult
@@ -132,7 +133,7 @@ def plan_contents(result: PlanResult, script_text: str, script_name: str):
         "parameters": result.parameters_json,
         "control_period": result.params.period,
         "com_height": float(result.com.position[0, 2]),
-        "gravity": 9.81,
+        "gravity": GRAVITY,
         "zmp_algorithm": result.algorithm.name,
         "stages": result.stages,
         "zmp_frame": result.params.zmp_frame,

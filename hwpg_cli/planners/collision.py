@@ -167,14 +167,19 @@ def self_collision(robot, q: np.ndarray) -> tuple[float, int, str]:
 
     Returns:
         (distance [m], sample, "geometry – geometry"); (inf, 0, "") if the model has no such pairs.
+
+    Raises:
+        BadInput: the collision model cannot be loaded (the check cannot pass unchecked).
     """
+    from hwpg_cli.errors import BadInput
     from hwpg_cli.validation.collision import collision_model
     from hwpg_cli.validation.context import ModelUnavailable
 
     try:
         cm = collision_model(robot)
-    except ModelUnavailable:
-        return float("inf"), 0, ""
+    except ModelUnavailable as exc:
+        raise BadInput(f"stepping over an obstacle checks the legs for self-collision, but the collision model "
+                       f"of {robot.spec.urdf} cannot be loaded ({exc})") from None
     if not cm.pair_names:
         return float("inf"), 0, ""
     best, which, _ = cm.distances(robot.model, q, exhaustive=False, threshold=0.0)

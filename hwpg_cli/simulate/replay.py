@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from hwpg_cli.core.physics import GRAVITY
 from hwpg_cli.errors import OptionError
 from hwpg_cli.simulate.plan_input import PlanToReplay
 from hwpg_cli.simulate.urdf import loadable_urdf
@@ -154,7 +155,7 @@ def _run(world: World, plan: PlanToReplay, options: ReplayOptions, on_sample, pr
     n_joints = len(plan.joint_names)
     rec = Recording.empty(plan.time, n_joints)
     rec.mass = world.mass
-    rec.weight = world.mass * 9.81
+    rec.weight = world.mass * GRAVITY
     q0 = world.place_on_ground(plan.q[0])
     rec.placement_offset = float(q0[2] - plan.q[0, 2])
     qj, vj = plan.q[:, 7:], plan.v[:, 6:]

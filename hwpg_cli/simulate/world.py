@@ -13,10 +13,10 @@ from pathlib import Path
 
 import numpy as np
 
+from hwpg_cli.core.physics import GRAVITY
 from hwpg_cli.errors import RobotFileError
 from hwpg_cli.simulate.quiet import import_pybullet, native_output_silenced
 
-GRAVITY = 9.81  # [m/s^2]
 #: gap left between the lowest sole point and the ground when placing the robot [m]
 PLACEMENT_CLEARANCE = 1e-4
 

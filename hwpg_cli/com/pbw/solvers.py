@@ -169,9 +169,16 @@ def get_backend(mode: str, name: str) -> Backend:
         name = DEFAULT_BACKEND[mode]
     b = BACKENDS.get((mode, name))
     if b is None:
-        ok = sorted(n for m, n in BACKENDS if m == mode)
-        raise KeyError(f"solver {name!r} does not solve the {mode} form (expected one of {', '.join(ok)})")
+        raise UnknownSolver(name, mode, tuple(sorted(n for m, n in BACKENDS if m == mode)))
     return b
+
+
+class UnknownSolver(LookupError):
+    """No backend of that name solves that form (``known``: the ones that do)."""
+
+    def __init__(self, name: str, mode: str, known: tuple[str, ...]):
+        super().__init__(f"solver {name!r} does not solve the {mode} form (expected one of {', '.join(known)})")
+        self.name, self.mode, self.known = name, mode, known
 
 
 # -- infeasibility ------------------------------------------------------------------------------
@@ -567,15 +574,17 @@ class DaqpReceding:
         stats.active = active
         return jerks, stats
 
-    # -- infeasibility --------------------------------------------------------------------------
     def _infeasible(self, k: int, x: np.ndarray) -> PlanRejected:
-        """Find the first sample of the horizon from which the constraints cannot hold."""
-        walk = self.walk
-        sample = first_infeasible_sample(walk, k, x)
-        if sample is None:
-            return rejected(walk, k * walk.pred.Tqp, walk.M * walk.pred.r - 1,
-                            "the CoM cannot come to rest at the end of the plan")
-        return rejected(walk, k * walk.pred.Tqp, sample)
+        return receding_infeasible(self.walk, k, x)
+
+
+def receding_infeasible(walk: Walk, k: int, x: np.ndarray) -> PlanRejected:
+    """The rejection of horizon QP k: the first sample from which the constraints cannot hold."""
+    sample = first_infeasible_sample(walk, k, x)
+    if sample is None:
+        return rejected(walk, k * walk.pred.Tqp, walk.M * walk.pred.r - 1,
+                        "the CoM cannot come to rest at the end of the plan")
+    return rejected(walk, k * walk.pred.Tqp, sample)
 
 
 # -- generic dense form of one horizon QP (comparison backends, infeasibility search) ------------
@@ -667,7 +676,7 @@ def _generic_receding(name: str, solve_one) -> Callable[[Walk], tuple[np.ndarray
             z, it = solve_one(state, H, f, G, hi, Aeq, beq)
             if z is None:
                 if first_infeasible_sample(walk, k, x) is not None or not _feasible(walk, k, x, N, True):
-                    raise DaqpReceding(walk)._infeasible(k, x)
+                    raise receding_infeasible(walk, k, x)
                 raise HwpgError(f"PBW: the solver {name} failed on the QP at t = {(k + walk.offset) * p.Tqp:.3f} s "
                                 f"(a feasible QP): choose another with :setpbwparameters SOLVER")
             stats.qps += 1

@@ -209,13 +209,14 @@ def read_settings(state, period: float) -> PbwSettings:
     if N > MAX_N:
         raise state.error("setpbwconstraint N", f":setpbwconstraint N {N} is too long (expected at most {MAX_N})")
     horizon, solver = q["HORIZON"][0], q["SOLVER"][0]
-    from hwpg_cli.com.pbw.solvers import get_backend
+    from hwpg_cli.com.pbw.solvers import UnknownSolver, get_backend
 
     if not (q["FORMULATION"][0] == "eq18" and horizon == "receding"):
         try:
             b = get_backend(horizon, solver)
-        except KeyError as exc:
-            raise state.error("setpbwparameters SOLVER", f":setpbwparameters SOLVER {solver}: {exc.args[0]} "
+        except UnknownSolver as exc:
+            raise state.error("setpbwparameters SOLVER", f":setpbwparameters SOLVER {solver}: does not solve the "
+                                                         f"{exc.mode} form (expected one of {', '.join(exc.known)}) "
                                                          f"(HORIZON {horizon})") from None
         if not b.available():
             raise state.error("setpbwparameters SOLVER", f":setpbwparameters SOLVER {b.name}: the Python "
