@@ -122,7 +122,7 @@ def toe_report(planner: Planner, result) -> dict[str, float]:
     ref = support_margins(result, result.zmp_reference)
     mb = support_margins(result, result.motion.zmp)
     # the toe angle while the foot rests on its toes (in the air the toe only stays level)
-    theta = np.maximum(*(np.where(f.contact, f.extra["toe_angle"][0], 0.0)
+    theta = np.maximum(*(np.where(f.contact, f.toe_angle, 0.0)
                          for f in (result.feet.left, result.feet.right)))
     err = np.linalg.norm(result.motion.zmp - result.zmp_reference, axis=1)
     return {"toe_angle_max": float(theta.max()), "zmp_reference_margin_min": float(np.nanmin(ref)),

@@ -93,7 +93,7 @@ def test_while_on_its_toes_the_support_polygon_is_the_toe_area(planner, toe_walk
     toe = toe_parameters(planner.spec, {})
     sole = planner.spec.sole
     feet, zmp = toe_walk.feet, toe_walk.zmp_reference
-    theta = {s: feet.side(s).extra["toe_angle"][0] for s in ("left", "right")}
+    theta = {s: feet.side(s).toe_angle for s in ("left", "right")}
     only = 0
     for st, ph in zip(toe_walk.plan.steps, toe_walk.timeline.swings):
         sup = "left" if st.side < 0 else "right"
@@ -139,7 +139,7 @@ def test_stored_toe_angle_follows_eqs_12_to_14_from_the_plan(planner, toe_walk):
     i = 2  # the third swing: a cruising step
     st, ph, nxt = r.plan.steps[i], r.timeline.swings[i], r.timeline.swings[i + 1]
     sup = feet.side("left" if st.side < 0 else "right")
-    theta = sup.extra["toe_angle"][0]
+    theta = sup.toe_angle
     # the toe phase starts where the stored angle leaves 0 (the feet's own account of it)
     k0 = ph.ss + int(np.argmax(theta[ph.ss:ph.end] > 0.0)) - 1
     assert ph.ss < k0 < ph.end and theta[k0 - 1] == 0.0

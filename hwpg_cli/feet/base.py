@@ -16,6 +16,21 @@ if TYPE_CHECKING:
     from hwpg_cli.com.base import ComTrajectory
 
 
+@dataclass(frozen=True)
+class ToeJoint:
+    """A passive toe joint of the sole (the toe gait's).
+
+    Attributes:
+        position: toe joint x in the sole frame [m]; length: toe joint → toe tip [m].
+        kp: spring constant [N·m/rad]; kd: damper constant [N·m·s/rad].
+    """
+
+    position: float
+    length: float
+    kp: float
+    kd: float
+
+
 @dataclass(frozen=True, eq=False)
 class FootTrajectory:
     """One sole frame over the timeline.
@@ -24,7 +39,9 @@ class FootTrajectory:
         position: (N, 3) sole frame origin [m], world.
         yaw: (N,) [rad]; pitch: (N,) [rad] (rotation about the sole's y axis, after the yaw).
         contact: (N,) True while the foot supports.
-        extra: strategy-specific per-sample data (e.g. a toe angle).
+        extra: strategy-specific datasets for the trajectory file only (name → (array, units, frame)).
+        toe: the foot's passive toe joint (None: a rigid sole); toe_angle: (N,) the toe segment's
+            angle θ relative to the sole [rad] (0: in line with it).
     """
 
     position: np.ndarray
@@ -32,13 +49,17 @@ class FootTrajectory:
     pitch: np.ndarray
     contact: np.ndarray
     extra: dict = field(default_factory=dict)
+    toe: ToeJoint | None = None
+    toe_angle: np.ndarray | None = None
 
     def rows(self, rows: int) -> FootTrajectory:
         """The first ``rows`` samples (per-sample extras cut too; the others kept whole)."""
         n = self.contact.shape[0]
         extra = {k: ((v[0][:rows] if np.ndim(v[0]) >= 1 and np.shape(v[0])[0] == n else v[0]),) + tuple(v[1:])
                  for k, v in self.extra.items()}
-        return FootTrajectory(self.position[:rows], self.yaw[:rows], self.pitch[:rows], self.contact[:rows], extra)
+        toe_angle = self.toe_angle[:rows] if self.toe_angle is not None else None
+        return FootTrajectory(self.position[:rows], self.yaw[:rows], self.pitch[:rows], self.contact[:rows], extra,
+                              self.toe, toe_angle)
 
     def rotation(self) -> np.ndarray:
         """(N, 3, 3) orientation R_z(yaw)·R_y(pitch)."""

@@ -72,7 +72,7 @@ import hwpg_cli.core  # noqa: F401  (registers :singlesupporttime, read here and
 from hwpg_cli.com.base import ComTrajectory
 from hwpg_cli.core.algorithms import Algorithm, register_algorithm
 from hwpg_cli.errors import RobotFileError
-from hwpg_cli.feet.base import FeetTrajectories, FootTrajectory, register_foot_trajectory
+from hwpg_cli.feet.base import FeetTrajectories, FootTrajectory, ToeJoint, register_foot_trajectory
 from hwpg_cli.feet.polynomial import MODULATION, quintic_blend
 from hwpg_cli.language.registry import REGISTRY, Arg, CommandSpec, parameter
 from hwpg_cli.robot.robot_file import RobotSpec, SoleSpec
@@ -367,10 +367,8 @@ class ToeFeet:
             # on its toes the toe segment is flat on the ground (θ = pitch); in the air it stays level
             # while the foot turns back to flat, so that its tip never goes below the toe joint line
             theta = np.maximum(d["pitch"], 0.0)
-            trajs[side] = FootTrajectory(d["pos"], d["yaw"], d["pitch"], d["contact"], {
-                "toe_angle": (theta, "rad", "sole"),
-                "toe_joint": (np.array([self.toe.position, self.toe.length, self.toe.kp, self.toe.kd]),
-                              "m, m, N.m/rad, N.m.s/rad", "sole")})
+            joint = ToeJoint(self.toe.position, self.toe.length, self.toe.kp, self.toe.kd)
+            trajs[side] = FootTrajectory(d["pos"], d["yaw"], d["pitch"], d["contact"], toe=joint, toe_angle=theta)
         return FeetTrajectories(left=trajs[LEFT], right=trajs[-LEFT])
 
     def _place(self, d: dict, sl: slice, line: np.ndarray, z: np.ndarray, yaw: np.ndarray, pitch: np.ndarray) -> None:

@@ -88,6 +88,10 @@ def plan_datasets(result: PlanResult) -> dict[str, Dataset]:
         ds[f"feet/{side}/contact"] = Dataset(f.contact, "", "")
         for name, (values, units, frame) in f.extra.items():
             ds[f"feet/{side}/{name}"] = Dataset(values, units, frame)
+        if f.toe is not None and f.toe_angle is not None:
+            ds[f"feet/{side}/toe_angle"] = Dataset(f.toe_angle, "rad", "sole")
+            ds[f"feet/{side}/toe_joint"] = Dataset(np.array([f.toe.position, f.toe.length, f.toe.kp, f.toe.kd]),
+                                                   "m, m, N.m/rad, N.m.s/rad", "sole")
     for name, (values, units, frame) in {**result.plan.extra, **com.extra}.items():
         ds[name] = Dataset(values, units, frame)
     table = footstep_table(result)
@@ -104,7 +108,7 @@ def plan_datasets(result: PlanResult) -> dict[str, Dataset]:
         ds["joints/v"] = Dataset(m.v, "m/s, rad/s", "local", columns=",".join(v_columns))
         ds["joints/a"] = Dataset(m.a, "m/s^2, rad/s^2", "local", columns=",".join(v_columns))
         # the multibody model of a toe-gait plan has no toe joint (the paper evaluates it so too)
-        flat_footed = "toe_angle" in result.feet.left.extra
+        flat_footed = result.feet.left.toe is not None
         ds["zmp/multibody"] = Dataset(m.zmp, "m", "world", model=(
             f"{result.robot.model_label}, flat-footed: the toe segment is welded to the sole (the model has no toe "
             "joint)" if flat_footed else result.robot.model_label))
