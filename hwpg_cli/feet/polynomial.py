@@ -6,10 +6,14 @@ Within a single support of duration Tss, local time t = (k+1)·T:
   both ends) over M = 0.9·Tss, then frozen on the target;
 - yaw: a cubic over the same window;
 - z: the quartic 16·h·s²(1−s)², s = t/Tss (apex h at mid-swing);
-- pitch (``:omega ω``): 0 → ω during E (heel up, turning about the toe),
-  ω → −ω during M, −ω → 0 during the last E (toe up, about the heel). The sole
-  turns about its front edge while ω > 0 and its back edge while ω < 0, so the
-  toe or heel stays where the flat foot put it.
+- pitch (``:omega ω``): 0 → ω (heel up, turning about the toe) over Tss/4,
+  ω → −ω over Tss/2, −ω → 0 (toe up, about the heel) over Tss/4, smooth steps
+  (jrl-walkgen: over E, M and E, with cubics); an ω the ankles' velocity
+  limits cannot follow is refused (:mod:`hwpg_cli.feet.pitch_limits`). The
+  sole turns about its front edge during the first turn and its back edge
+  during the last (ω > 0; the other way round for ω < 0), so the toe or heel
+  stays where the flat foot put it; in the air the turning line moves from
+  one edge to the other smoothly.
 """
 
 from __future__ import annotations
@@ -20,6 +24,7 @@ import numpy as np
 
 import hwpg_cli.core  # noqa: F401  (registers the core parameters read here)
 from hwpg_cli.feet.base import FeetTrajectories, FootTrajectory, register_foot_trajectory
+from hwpg_cli.feet.pitch_limits import AnklePitch, check_omega, pitch_profile, pivot_profile, turn_time
 from hwpg_cli.language.registry import REGISTRY
 from hwpg_cli.robot.robot_file import SoleSpec
 from hwpg_cli.steps.footsteps import LEFT, StepPlan
@@ -55,21 +60,32 @@ def swing_profile(tss: float, n: int, period: float, height: float, omega_deg: f
     u = np.clip(t / tss, 0.0, 1.0)
     z = 16.0 * height * u * u * (1.0 - u) ** 2
     w = math.radians(omega_deg)
-    if w == 0.0:
-        pitch = np.zeros(n)
-    else:
-        pitch = np.where(t < E, w * cubic_blend(t / E),
-                         np.where(t < E + M, w - 2 * w * cubic_blend((t - E) / M),
-                                  w * cubic_blend((t - E - M) / E) - w))
+    pitch = np.zeros(n) if w == 0.0 else pitch_profile(t, tss, w, turn_time(tss))
     return bxy, byaw, z, pitch
 
 
-def pitch_offset(yaw: np.ndarray, pitch: np.ndarray, sole: SoleSpec) -> np.ndarray:
-    """Displacement [m] of the sole frame origin when the sole turns about its toe or heel edge."""
-    a = np.where(pitch > 0, sole.xmax, sole.xmin)
-    dx_local = a * (1.0 - np.cos(pitch))
-    dz = a * np.sin(pitch)
+def pitch_offset(yaw: np.ndarray, pitch: np.ndarray, pivot: np.ndarray) -> np.ndarray:
+    """Displacement [m] of the sole frame origin when the sole turns by ``pitch`` about the line x = ``pivot``."""
+    dx_local = pivot * (1.0 - np.cos(pitch))
+    dz = pivot * np.sin(pitch)
     return np.column_stack((np.cos(yaw) * dx_local, np.sin(yaw) * dx_local, dz))
+
+
+def swing_pivot(tss: float, n: int, period: float, omega_deg: float, sole: SoleSpec) -> np.ndarray:
+    """(n,) the line the sole turns about during one swing (:func:`~hwpg_cli.feet.pitch_limits.pivot_profile`)."""
+    t = np.arange(1, n + 1) * period
+    w = math.radians(omega_deg)
+    return pivot_profile(t, tss, w, turn_time(tss), sole.xmax, sole.xmin)
+
+
+def omega_ankles(ctx) -> tuple[AnklePitch, ...]:
+    """The ankle pitch joints of a multibody robot when ``:omega`` is set (none otherwise)."""
+    from hwpg_cli.core.context import is_multibody
+    from hwpg_cli.feet.pitch_limits import ankle_pitches
+
+    if ctx.params.omega == 0.0 or not is_multibody(ctx.robot):
+        return ()
+    return tuple(ankle_pitches(ctx.robot))
 
 
 @register_foot_trajectory
@@ -78,20 +94,27 @@ class PolynomialFeet:
 
     name = NAME
 
-    def __init__(self, step_height: float, omega: float):
+    def __init__(self, step_height: float, omega: float, ankles: tuple[AnklePitch, ...] = (), where=None):
         """
         Args:
             step_height: swing apex [m].
             omega: toe/heel pitch [deg].
+            ankles: the ankle pitch joints whose limits bound ``omega`` (none on a point mass).
+            where: the script location of ``:omega``, for its refusal.
         """
         self.step_height = step_height
         self.omega = omega
+        self.ankles = ankles
+        self.where = where
 
     @classmethod
     def from_context(cls, ctx) -> PolynomialFeet:
-        return cls(ctx.params.step_height, ctx.params.omega)
+        return cls(ctx.params.step_height, ctx.params.omega, omega_ankles(ctx), ctx.state.where("omega"))
 
     def generate(self, plan: StepPlan, timeline: Timeline, sole: SoleSpec) -> FeetTrajectories:
+        """The feet of ``plan``; an ``:omega`` the ankles cannot follow is refused first (exit 3)."""
+        if self.where is not None:
+            check_omega(self.omega, [st.tss for st in plan.steps], list(self.ankles), self.where)
         N, T = timeline.total, timeline.period
         feet = {}
         for side in (LEFT, -LEFT):
@@ -114,7 +137,8 @@ class PolynomialFeet:
             pitch[sl] = pt
             contact[sl] = False
             if self.omega != 0.0:
-                pos[sl] += pitch_offset(yaw[sl], pt, sole)
+                pivot = swing_pivot(st.tss, n, T, self.omega, sole)
+                pos[sl] += pitch_offset(yaw[sl], pt, pivot)
             # After landing the foot stays on its target until its next swing.
             pos[ph.end:, 0], pos[ph.end:, 1], pos[ph.end:, 2] = st.target.x, st.target.y, 0.0
             yaw[ph.end:] = st.target.yaw

@@ -86,7 +86,8 @@ def check_joint_velocities(ctx: CheckContext) -> CheckResult:
            f"(limit {vmax[jr]:g}) at t = {ctx.at(int(kr)):.3f} s")
     if worst < thr:
         n_bad = int((margin < thr).any(axis=0).sum())
-        msg = f"{names[j]} {v[k, j]:.3f} rad/s over its limit {vmax[j]:g} rad/s at t = {ctx.at(int(k)):.3f} s" + (
+        msg = (f"{names[j]} {v[k, j]:.3f} rad/s over its limit {vmax[j]:g} rad/s (by {v[k, j] - vmax[j]:.3f} "
+               f"rad/s) at t = {ctx.at(int(k)):.3f} s") + (
             f"; {n_bad} joints over a limit" if n_bad > 1 else "")
     return CheckResult.measured(VEL, VEL_TITLE, value=worst, units="rad/s", comparison=">=", threshold=thr,
                                 time=ctx.at(int(k)), message=msg, series=margin.min(axis=1),

@@ -31,11 +31,11 @@ def summary_before_failure(quiet: bool, echo: Callable[[str], Any]) -> Iterator[
 
 
 def failure_message(path: Path | str, report: ValidationReport) -> str:
-    """One line: which checks failed, the first one's measure, and that the file is there to look at."""
+    """One line: which checks failed, what each measured, and that the file is there to look at."""
     names = ", ".join(c.name for c in report.failed)
-    first = report.failed[0]
-    return (f"{path}: the plan fails validation ({names}): {first.name}: {first.message}; the file is written "
-            f"for inspection (hwpg plot, hwpg validate); --lenient exits 0, --strict writes no file")
+    what = " | ".join(f"{c.name}: {c.message}" for c in report.failed)
+    return (f"{path}: the plan fails validation ({names}): {what}; the file is written for inspection "
+            f"(hwpg plot, hwpg validate); --lenient exits 0, --strict writes no file")
 
 
 def stored_verdict(f: Any) -> tuple[bool, str] | None:
