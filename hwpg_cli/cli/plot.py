@@ -27,10 +27,14 @@ EPILOG = (
 @click.option("--dpi", type=click.IntRange(30, 600), default=100, show_default=True,
               help="Resolution; a PNG is 12 x 7.5 in, i.e. 1200 x 750 px at 100 dpi.")
 @click.option("--only", default=None, metavar="NAME[,NAME...]", help="Draw only these figures.")
+@click.option("--from", "t_from", type=float, default=None, metavar="T0",
+              help="Draw every figure from this time of the plan [s] (default: its start).")
+@click.option("--to", "t_to", type=float, default=None, metavar="T1",
+              help="... up to this time [s] (default: its end): a window of a long walk.")
 @click.option("--show", is_flag=True, help="Also open the figures in windows (needs a display).")
 @click.option("-q", "--quiet", is_flag=True, help="Do not print the paths written or what was skipped.")
-def plot(trajectory: Path, out_dir: Path | None, fmt: str, dpi: int, only: str | None, show: bool,
-         quiet: bool) -> None:
+def plot(trajectory: Path, out_dir: Path | None, fmt: str, dpi: int, only: str | None, t_from: float | None,
+         t_to: float | None, show: bool, quiet: bool) -> None:
     """Draw the figures of TRAJECTORY (an HDF5 file written by 'hwpg plan').
 
     Headless by default (matplotlib's Agg backend). Prints the paths it wrote.
@@ -50,7 +54,9 @@ def plot(trajectory: Path, out_dir: Path | None, fmt: str, dpi: int, only: str |
             raise OptionError(f"--only: unknown figure(s) {', '.join(unknown)} (figures: {', '.join(FIGURE_NAMES)})")
         specs = tuple(f for f in FIGURES if f.name in wanted)
 
-    data = load_plot_data(trajectory)
+    from hwpg_cli.plot.window import time_window
+
+    data = time_window(load_plot_data(trajectory), t_from, t_to)
     target = out_dir if out_dir is not None else trajectory.parent / f"{trajectory.stem}_plots"
     if target.exists() and not target.is_dir():
         raise BadInput(f"{target}: exists and is not a folder")

@@ -40,6 +40,7 @@ class Joints:
     q: dict[str, np.ndarray]  # joint name → (N,) [rad]
     lower: dict[str, float]
     upper: dict[str, float]
+    labels: dict[str, str] = field(default_factory=dict)  # joint name → "hip yaw", "knee", … (by the model)
 
 
 @dataclass(frozen=True, eq=False)
@@ -228,7 +229,18 @@ def _leg_joints(f, q: np.ndarray, data: PlotData) -> Joints | None:
     nj = len(names)
     lower = _read(f, "joints/limits/lower", nj) if "joints/limits/lower" in f else np.full(nj, np.nan)
     upper = _read(f, "joints/limits/upper", nj) if "joints/limits/upper" in f else np.full(nj, np.nan)
+    labels: dict[str, str] = {}
+    if "robot_file" in f.attrs:
+        from hwpg_cli.plot.joint_names import leg_joint_labels
+        from hwpg_cli.robot.robot_file import parse_robot_spec
+
+        try:
+            labels = leg_joint_labels(parse_robot_spec(_text(f.attrs["robot_file"]), "robot_file").urdf,
+                                      {s: list(legs[s]) for s in SIDES})
+        except (RobotFileError, ValueError, RuntimeError, LookupError) as exc:
+            data.notes.append(f"leg_joints: joints named as in the model ({str(exc).splitlines()[0][:80]})")
     return Joints(
+        labels=labels,
         legs={s: list(legs[s]) for s in SIDES},
         q={j: q[:, column[j]] for s in SIDES for j in legs[s]},
         lower={j: float(lower[column[j] - 7]) for s in SIDES for j in legs[s]},

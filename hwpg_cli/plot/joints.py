@@ -43,8 +43,9 @@ def draw_leg_joints(fig, data) -> list[str]:
                                label=f"{side} limits" if which == "lower" else None)
         if titles and all(not (np.isfinite(j.lower[x]) or np.isfinite(j.upper[x])) for x in titles):
             notes.append(f"no limits for {', '.join(titles)}")
-        ax.set_title(" / ".join(titles), fontsize="small")
-        ax.set_ylabel("[deg]")
+        function = j.labels.get(titles[0], "") if titles else ""
+        ax.set_title(f"{function} ({' / '.join(titles)})" if function else " / ".join(titles), fontsize="small")
+        ax.set_ylabel(f"{function or 'joint'} angle [deg]")
         if k == 0:
             legend(ax, loc="best", ncols=2)
     for ax in axes[-1]:

@@ -26,9 +26,10 @@ COLORS = {
 }
 #: shading of the support phases
 PHASE_STYLE = {
-    "double": ("0.55", 0.18, "double support"),
-    "left": (COLORS["left"], 0.08, "left support"),
-    "right": (COLORS["right"], 0.08, "right support"),
+    # strong enough to see on screen and on paper, light enough for the curves over them
+    "double": ("0.45", 0.30, "double support"),
+    "left": (COLORS["left"], 0.20, "left support"),
+    "right": (COLORS["right"], 0.20, "right support"),
 }
 
 RC: dict[RcKeyType, Any] = {
