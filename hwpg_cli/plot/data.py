@@ -52,6 +52,10 @@ class Simulation:
     cop: np.ndarray | None  # (N, 2)
     verdict: str
     fell_at: float
+    contact_force: dict[str, np.ndarray] | None = None  # side → (N, 3) [N], force of the ground on the foot
+    tilt: np.ndarray | None = None  # (N,) [rad] measured against planned base z axis
+    fall_tilt: float = float("nan")  # [rad] the tilt the replay calls a fall
+    weight: float = float("nan")  # [N] mass · gravity
 
 
 @dataclass(eq=False)
@@ -263,6 +267,11 @@ def _simulation(g, n: int, data: PlotData) -> Simulation | None:
         a = np.asarray(g[name][()], float)
         return a if a.shape == (n, width) else None
 
+    forces = {s: opt(f"contact_force_{s}", 3) for s in SIDES}
+    tilt = np.asarray(g["tilt"][()], float) if "tilt" in g and g["tilt"].shape == (n,) else None
     return Simulation(base_position=base, com=opt("com", 3), cop=opt("cop", 2),
                       verdict=_text(g.attrs.get("verdict", "?")),
-                      fell_at=float(g.attrs.get("fell_at", np.nan)))
+                      fell_at=float(g.attrs.get("fell_at", np.nan)),
+                      contact_force=forces if all(v is not None for v in forces.values()) else None,  # type: ignore[misc]
+                      tilt=tilt, fall_tilt=float(g.attrs.get("fall_tilt", np.nan)),
+                      weight=float(g.attrs.get("mass", np.nan)) * float(g.attrs.get("gravity", np.nan)))

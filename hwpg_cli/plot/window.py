@@ -47,7 +47,8 @@ def time_window(data: PlotData, start: float | None, stop: float | None) -> Plot
         joints = replace(joints, q={k: v[keep] for k, v in joints.q.items()})
     sim = data.simulation
     if sim is not None:
-        sim = replace(sim, base_position=sim.base_position[keep], com=_rows(sim.com, keep), cop=_rows(sim.cop, keep))
+        sim = replace(sim, base_position=sim.base_position[keep], com=_rows(sim.com, keep), cop=_rows(sim.cop, keep),
+                      contact_force=_sides(sim.contact_force, keep), tilt=_rows(sim.tilt, keep))
     return replace(data, time=t[keep], com=data.com[keep], zmp_ref=data.zmp_ref[keep],
                    feet=_sides(data.feet, keep) or {}, contact=_sides(data.contact, keep),
                    pitch=_sides(data.pitch, keep), footsteps=footsteps, zmp_mb=_rows(data.zmp_mb, keep),
