@@ -51,6 +51,6 @@ def test_time_window_keeps_the_samples_and_footsteps_inside(planned):
 def test_plot_from_to_draws_every_figure(planned, tmp_path):
     r = run_hwpg("plot", planned(LISTING1), "-o", tmp_path, "--from", "2", "--to", "4", "-q")
     assert r.returncode == 0, r.stderr
-    assert {p.stem for p in tmp_path.glob("*.png")} >= {"com_zmp_xy", "top_view", "feet", "leg_joints"}
+    assert {p.stem for p in tmp_path.glob("*.png")} >= {"com_zmp_xy", "top_view", "feet", "leg_joints", "validation"}
     r = run_hwpg("plot", planned(LISTING1), "-o", tmp_path / "x", "--from", "50")
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "--from" in r.stderr

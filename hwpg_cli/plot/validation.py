@@ -110,6 +110,14 @@ def _velocity_panel(ax, t: np.ndarray, s: ValidationSeries) -> str:
 def draw_validation(fig, data) -> list[str]:
     """Two panels sharing the time axis: ZMP margin, joint velocities against their limits."""
     s = read_series(data.path)
+    if data.n != next((a.shape[0] for a in (s.zmp_margin, s.ratio) if a is not None), data.n):
+        from dataclasses import replace
+
+        from hwpg_cli.plot.window import window_rows  # hwpg plot --from/--to: the same rows as data.time
+
+        rows = window_rows(data.path, data.time)
+        s = replace(s, zmp_margin=None if s.zmp_margin is None else s.zmp_margin[rows],
+                    ratio=None if s.ratio is None else s.ratio[rows])
     panels = [p for p, ok in ((_zmp_panel, s.zmp_margin is not None), (_velocity_panel, s.ratio is not None)) if ok]
     axes = fig.subplots(len(panels), 1, sharex=True, squeeze=False)[:, 0]
     phases = support_phases(data)

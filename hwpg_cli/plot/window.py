@@ -54,3 +54,15 @@ def time_window(data: PlotData, start: float | None, stop: float | None) -> Plot
                    pitch=_sides(data.pitch, keep), footsteps=footsteps, zmp_mb=_rows(data.zmp_mb, keep),
                    zmp_mb_stage1=_rows(data.zmp_mb_stage1, keep), waist=_rows(data.waist, keep), joints=joints,
                    simulation=sim)
+
+
+def window_rows(path, time: np.ndarray) -> np.ndarray:
+    """Rows of the file ``path``'s samples that a (possibly windowed) ``time`` shows, as a boolean mask.
+
+    For figures that read more series from the file themselves (the validation margins).
+    """
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        full = np.asarray(f["time"][()], float)
+    return (full >= time[0] - 1e-9) & (full <= time[-1] + 1e-9)
