@@ -7,6 +7,10 @@ line). Installing lines (``pip``, ``pytest``, ``python3 -m venv``) are left to
 ``.ci/run``, which runs the README's quick start literally. A line documented
 as needing a display must say so in its comment; without a display it must
 fail with hwpg's one-line error that says so, or do its work anyway.
+
+"Runs" means exit 0, or 3: a plan or replay that ran to its end with a
+physical verdict (a failed validation check, a fall: docs/cli.md's exit codes;
+the file is written). Bad input (2) and errors (1) fail the test.
 """
 
 from __future__ import annotations
@@ -58,4 +62,4 @@ def test_every_shell_line_runs_as_written(doc, walk_h5, tmp_path):
         if r.returncode != 0 and re.search(r"#.*(display|window)", line):
             assert r.returncode == 2 and "needs a display" in r.stderr, (line, r.stderr)
             continue
-        assert r.returncode == 0, f"{doc.name}: `{line}` exited {r.returncode}: {r.stderr.strip()[-400:]}"
+        assert r.returncode in (0, 3), f"{doc.name}: `{line}` exited {r.returncode}: {r.stderr.strip()[-400:]}"
