@@ -13,7 +13,8 @@ from conftest import ROOT, run_hwpg
 @pytest.mark.parametrize("script, pattern", [
     # a 0.6 m step is beyond Talos's legs at the half-sitting CoM height
     (":stepseq 0.0 -0.085 0.0 0.6 0.17 0.0 0.0 -0.17 0.0",
-     r"the left foot is out of reach at t = \d+\.\d+ s: hip–ankle distance 10\d\.\d % of the leg length"),
+     r"the left foot is out of reach at t = \d+\.\d+ s: hip–ankle distance 0\.\d{5} m, 1\d\d\.\d\d % of the leg "
+     r"length 0\.70500 m"),
     # a CoM higher than the straight legs allow
     (":comheight 0.95\n:stepseq 0.0 -0.085 0.0 0.1 0.17 0.0 0.0 -0.17 0.0",
      r"out of reach at t = 0\.005 s"),
