@@ -268,10 +268,11 @@ def _simulation(g, n: int, data: PlotData) -> Simulation | None:
         return a if a.shape == (n, width) else None
 
     forces = {s: opt(f"contact_force_{s}", 3) for s in SIDES}
+    both = {s: v for s, v in forces.items() if v is not None}  # both feet's forces, or none
     tilt = np.asarray(g["tilt"][()], float) if "tilt" in g and g["tilt"].shape == (n,) else None
     return Simulation(base_position=base, com=opt("com", 3), cop=opt("cop", 2),
                       verdict=_text(g.attrs.get("verdict", "?")),
                       fell_at=float(g.attrs.get("fell_at", np.nan)),
-                      contact_force=forces if all(v is not None for v in forces.values()) else None,  # type: ignore[misc]
+                      contact_force=both if len(both) == len(forces) else None,
                       tilt=tilt, fall_tilt=float(g.attrs.get("fall_tilt", np.nan)),
                       weight=float(g.attrs.get("mass", np.nan)) * float(g.attrs.get("gravity", np.nan)))
