@@ -65,11 +65,13 @@ def _plan_text(name: str, text: str, out: Path, spec: Any, overrides: tuple[str,
     from hwpg_cli.language.parser import parse_override, parse_text
     from hwpg_cli.pipeline import PatternGenerator
     from hwpg_cli.robot.walk_defaults import walk_defaults_state
+    from hwpg_cli.signals import phase
 
     t0 = time.perf_counter()
     state = parse_text(text, name, state=walk_defaults_state(spec, name))
     for i, ov in enumerate(overrides, start=1):
         parse_override(ov, i, state)
+    phase("plan")  # fault injection (tests): a signal while planning
     gen = PatternGenerator(spec, state, robot)
     gen.on_stage = progress.stage
     result = gen.run()
@@ -80,6 +82,7 @@ def _plan_text(name: str, text: str, out: Path, spec: Any, overrides: tuple[str,
     if options.validate:
         from hwpg_cli.validation import inputs_from_datasets, run_checks
 
+        phase("validate")
         progress.stage("validation")
         report = run_checks(*inputs_from_datasets(datasets, attrs, groups), robot=getattr(result, "robot", None))
         lines = report.summary_lines(timings=options.verbose)

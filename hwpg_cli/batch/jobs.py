@@ -7,11 +7,13 @@ Dask cluster) and whatever it does (plan, simulate, plan then simulate).
 from __future__ import annotations
 
 import itertools
+import math
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
 from hwpg_cli.errors import EXIT_BAD_INPUT, EXIT_OK, EXIT_REJECTED, EXIT_RUNTIME, HwpgError, OptionError, ScriptError
+from hwpg_cli.language.tokens import read_number
 
 
 @dataclass(frozen=True)
@@ -62,6 +64,9 @@ class JobResult:
     robot: str = ""  # the robot planned on (plans only)
 
 
+#: the most jobs one batch may make (scripts × every sweep's values)
+MAX_JOBS = 10000
+
 VERDICTS = {EXIT_OK: "ok", EXIT_BAD_INPUT: "bad input", EXIT_REJECTED: "rejected", EXIT_RUNTIME: "error"}
 
 
@@ -73,17 +78,17 @@ def parse_sweep(text: str) -> tuple[str, list[str]]:
     name = name.strip().lstrip(":")
     if ":" in spec:
         parts = spec.split(":")
-        try:
-            start, stop, step = (float(p) for p in parts)
-        except ValueError:
-            raise OptionError(f"--sweep {text!r}: {spec!r} (expected start:stop:step, three numbers)") from None
-        if len(parts) != 3 or step <= 0 or stop < start:
+        numbers = [read_number(p.strip()) for p in parts]
+        if len(parts) != 3 or any(x is None for x in numbers):
+            raise OptionError(f"--sweep {text!r}: {spec!r} (expected start:stop:step, three numbers)")
+        start, stop, step = (float(x) for x in numbers if x is not None)
+        if not all(map(math.isfinite, (start, stop, step))) or step <= 0 or stop < start:
             raise OptionError(f"--sweep {text!r} (expected start:stop:step with step > 0 and stop >= start)")
         n = int(round((stop - start) / step))
         if abs(start + n * step - stop) > 1e-9 * max(1.0, abs(stop)):
             n = int((stop - start) / step + 1e-9)
-        if n + 1 > 10000:
-            raise OptionError(f"--sweep {text!r} makes {n + 1} values (expected at most 10000)")
+        if n + 1 > MAX_JOBS:
+            raise OptionError(f"--sweep {text!r} makes {n + 1} values (expected at most {MAX_JOBS})")
         values = [_fmt(start + i * step) for i in range(n + 1)]
     else:
         values = [v for v in spec.split(",") if v.strip()]
@@ -101,6 +106,11 @@ def make_jobs(scripts: Iterable[Path], outdir: Path | None, single_output: Path 
     """All (script × sweep combination) jobs with their output files."""
     scripts = list(scripts)
     axes = [parse_sweep(s) for s in sweeps]
+    total = len(scripts) * math.prod(len(values) for _, values in axes)
+    if total > MAX_JOBS:
+        sizes = " x ".join([str(len(scripts))] + [str(len(v)) for _, v in axes])
+        raise OptionError(f"{sizes} = {total} jobs (scripts x sweep values; expected at most {MAX_JOBS}): "
+                          "use coarser sweeps or several batches")
     combos = list(itertools.product(*[[(n, v) for v in vals] for n, vals in axes])) if axes else [()]
     jobs = []
     for script in scripts:

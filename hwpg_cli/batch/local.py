@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 
@@ -23,11 +24,11 @@ class SerialEngine:
         pass
 
 
-def _worker_init() -> None:
-    # Workers leave SIGINT to the parent, which cancels the batch; SIGTERM still ends them.
-    import signal
+def _worker_init(parent_pid: int) -> None:
+    # SIGINT is the parent's (it cancels the batch); SIGTERM or the parent's death ends a worker cleanly.
+    from hwpg_cli.signals import init_worker
 
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    init_worker(parent_pid)
     from hwpg_cli.plugins import load_plugins
 
     load_plugins()
@@ -49,7 +50,8 @@ class ProcessEngine:
 
     def run(self, work: Work, tasks: Iterator[tuple[int, Task]],
             stop: Callable[[], bool]) -> Iterator[tuple[int, Outcome]]:
-        self.pool = pool = ProcessPoolExecutor(max_workers=self.workers, initializer=_worker_init)
+        self.pool = pool = ProcessPoolExecutor(max_workers=self.workers, initializer=_worker_init,
+                                                  initargs=(os.getpid(),))
         pending: dict[Future, tuple[int, Job]] = {}
         exhausted = False
         while True:
@@ -81,7 +83,8 @@ class ProcessEngine:
         if not cancel:
             pool.shutdown(wait=True)
             return
+        from hwpg_cli.signals import stop_workers
+
         procs = list((getattr(pool, "_processes", None) or {}).values())
         pool.shutdown(wait=False, cancel_futures=True)
-        for proc in procs:
-            proc.terminate()
+        stop_workers(procs)

@@ -14,6 +14,7 @@ from typing import Protocol
 from hwpg_cli.batch.jobs import Job, JobResult, failed_result
 from hwpg_cli.batch.progress import BatchProgress
 from hwpg_cli.batch.work import Outcome, Task, Work
+from hwpg_cli.signals import phase
 
 
 class Engine(Protocol):
@@ -31,13 +32,13 @@ class Engine(Protocol):
 
 def write_output(job: Job, outcome: Outcome) -> JobResult:
     """Write the job's file atomically (on the client); a write failure turns the row into an error."""
-    from hwpg_cli.io.atomic import atomic_output
+    from hwpg_cli.io.atomic import atomic_output, write_bytes
 
     if outcome.contents is None:
         return outcome.result
     try:
         with atomic_output(Path(job.output)) as tmp:
-            tmp.write_bytes(outcome.contents)
+            write_bytes(tmp, outcome.contents)
     except Exception as exc:  # noqa: BLE001 - one unwritable file is one failed row
         return failed_result(job, exc, outcome.result.duration, outcome.result.worker)
     return outcome.result
@@ -59,6 +60,7 @@ def run_batch(jobs: list[Job], work: Work, engine: Engine, fail_fast: bool,
         if progress is not None:
             progress.update(r)
         stopped = stopped or (fail_fast and r.exit_code != 0)
+        phase("batch")
 
     def tasks() -> Iterator[tuple[int, Task]]:
         for i, job in enumerate(jobs):

@@ -86,8 +86,14 @@ def _remember_robot(spec: Any, model: Any) -> None:
 @contextmanager
 def scratch() -> Iterator[Path]:
     """A private folder for a job's files on the worker, removed afterwards."""
+    from hwpg_cli import signals
+
     with tempfile.TemporaryDirectory(prefix="hwpg-job-") as d:
-        yield Path(d)
+        signals.live_temporaries.add(Path(d))  # removed by a worker's SIGTERM handler too
+        try:
+            yield Path(d)
+        finally:
+            signals.live_temporaries.discard(Path(d))
 
 
 def _guarded(job: Job, body: Callable[[], Outcome]) -> Outcome:

@@ -8,11 +8,15 @@ from __future__ import annotations
 
 import importlib
 import os
-import signal
 import sys
 import traceback
 
-import click
+from hwpg_cli import signals
+
+if os.path.basename(sys.argv[0]) in ("hwpg", "__main__.py"):
+    signals.install()  # run as the program: a signal during the slow imports is reported, not a traceback
+
+import click  # noqa: E402
 
 # One BLAS thread per process: hwpg's matrices are small, and OpenBLAS's worker
 # threads spin between products (measured: PBW's QP stage 570 ms instead of
@@ -20,8 +24,9 @@ import click
 # Must be set before numpy is first imported; a value the user set is kept.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-from hwpg_cli import __version__
-from hwpg_cli.errors import EXIT_RUNTIME, HwpgError, ScriptError
+from hwpg_cli import __version__  # noqa: E402
+from hwpg_cli.errors import EXIT_RUNTIME, HwpgError, ScriptError  # noqa: E402
+from hwpg_cli.signals import EXIT_SIGINT, EXIT_SIGTERM, Terminated  # noqa: E402
 
 #: subcommand name → "module:attribute" of its click command
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
@@ -43,10 +48,6 @@ EXIT_CODES_EPILOG = (
     "  3  physically unacceptable plan: unreachable, limits, infeasible, the robot fell\n"
     "  130/143  interrupted by SIGINT/SIGTERM (no partial output is left)"
 )
-
-
-class Terminated(BaseException):
-    """Raised by the SIGTERM handler so that ``finally`` blocks clean up."""
 
 
 class LazyGroup(click.Group):
@@ -88,13 +89,9 @@ def debug_enabled() -> bool:
     return os.environ.get("HWPG_DEBUG", "") not in ("", "0") or "--debug" in sys.argv[1:]
 
 
-def _on_sigterm(signum, frame):  # noqa: ARG001 - signal handler signature
-    raise Terminated()
-
-
 def main(argv: list[str] | None = None) -> None:
     """Run the CLI and turn every outcome into one line on stderr and an exit code."""
-    signal.signal(signal.SIGTERM, _on_sigterm)
+    signals.install()  # (again, if main() is called after the import deferral ended)
     args = list(sys.argv[1:] if argv is None else argv)
     if "--debug" in args[1:] and args and args[0] != "--debug":
         # Accept --debug after the subcommand too: hwpg plan x.txt --debug
@@ -102,6 +99,7 @@ def main(argv: list[str] | None = None) -> None:
         args.insert(0, "--debug")
     code = 0
     try:
+        signals.started()
         cli.main(args=args, prog_name="hwpg", standalone_mode=False)
     except click.exceptions.Exit as exc:
         code = exc.exit_code
@@ -112,15 +110,12 @@ def main(argv: list[str] | None = None) -> None:
     except click.ClickException as exc:
         exc.show()
         code = exc.exit_code
-    except click.exceptions.Abort:
-        click.echo("hwpg: interrupted", err=True)
-        code = 130
-    except KeyboardInterrupt:
+    except (click.exceptions.Abort, KeyboardInterrupt):
         click.echo("hwpg: interrupted (SIGINT); no partial output was left", err=True)
-        code = 130
+        code = EXIT_SIGINT
     except Terminated:
         click.echo("hwpg: terminated (SIGTERM); no partial output was left", err=True)
-        code = 143
+        code = EXIT_SIGTERM
     except HwpgError as exc:
         if debug_enabled():
             traceback.print_exc()

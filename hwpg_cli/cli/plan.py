@@ -91,7 +91,7 @@ def plan(scripts: tuple[Path, ...], output: str | None, robot: str | None, overr
     from hwpg_cli.io.atomic import check_output_path
 
     for job in job_list:
-        check_output_path(prepare_output_file(Path(job.output)))
+        check_output_path(prepare_output_file(Path(job.output)), scripts)
     from hwpg_cli.robot.script_robot import robots_of_scripts
 
     spec, specs = robots_of_scripts([job.script for job in job_list], robot)  # --robot, else each :robot

@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 import click
 
 from hwpg_cli.cli.batches import BatchRun, batch_options, check_batch_options, run_jobs
+from hwpg_cli.cli.options import FINITE
 from hwpg_cli.errors import OptionError
 from hwpg_cli.simulate.frames import parse_size
 from hwpg_cli.simulate.replay import FEET_MODELS, ReplayOptions
@@ -36,13 +37,13 @@ EPILOG = (
 @click.option("--every", type=click.IntRange(min=1), default=None,
               help="Render every k-th plan sample [default: 25 frames per simulated second].")
 @click.option("--size", default="320x240", show_default=True, help="Frame size WIDTHxHEIGHT [px].")
-@click.option("--settle", type=float, default=0.5, show_default=True,
+@click.option("--settle", type=FINITE, default=0.5, show_default=True,
               help="Time standing at the first configuration before the plan starts [s].")
-@click.option("--friction", type=float, default=1.0, show_default=True, help="Sole-ground friction coefficient.")
-@click.option("--dt", type=float, default=0.001, show_default=True, help="Simulation step [s].")
-@click.option("--kp", type=float, default=0.1, show_default=True,
+@click.option("--friction", type=FINITE, default=1.0, show_default=True, help="Sole-ground friction coefficient.")
+@click.option("--dt", type=FINITE, default=0.001, show_default=True, help="Simulation step [s].")
+@click.option("--kp", type=FINITE, default=0.1, show_default=True,
               help="Joint motor position gain (pybullet positionGain: fraction of the error removed per step).")
-@click.option("--kd", type=float, default=1.0, show_default=True, help="Joint motor velocity gain (pybullet).")
+@click.option("--kd", type=FINITE, default=1.0, show_default=True, help="Joint motor velocity gain (pybullet).")
 @click.option("--solver-iterations", type=click.IntRange(min=1), default=20, show_default=True,
               help="Iterations of bullet's constraint solver per step (a robot file's [replay] table may set "
                    "it, and --kp, --kd, when they are not given).")

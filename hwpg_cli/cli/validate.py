@@ -42,9 +42,13 @@ def validate(files: tuple[Path, ...], strict: bool, no_write: bool, collision_st
     /validation group with the report, atomically (a copy is written, then
     renamed onto the file).
     """
+    from hwpg_cli.io.atomic import check_output_path
     from hwpg_cli.validation import Thresholds, store_report, validate_file
 
     thresholds = Thresholds(collision_stride=0 if no_collision else collision_stride)
+    for path in files if not no_write else ():
+        if path.is_file():  # (a missing or special file is reported by the reader)
+            check_output_path(path, instead="check it with --no-write, or validate a copy")
     failed = []
     for path in files:
         report = validate_file(path, write=False, thresholds=thresholds)

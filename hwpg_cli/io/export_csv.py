@@ -3,7 +3,9 @@
 ``DIR/<group>.csv`` (``/feet/left`` → ``feet_left.csv``): per-sample groups start
 with a ``time [s]`` column; every header cell is ``name [unit]`` (``[-]`` for a
 pure number). Values are written with Python's shortest round-trip repr, so they
-read back bit for bit. ``DIR/attributes.csv`` holds the attributes (object,
+read back bit for bit; a value that is not finite (NaN: a sample ``/simulation``
+did not simulate; ±inf: no limit) is an empty cell (``null`` in a JSON list), never
+the text ``nan`` or ``inf``. ``DIR/attributes.csv`` holds the attributes (object,
 attribute, value). Layout in ``docs/export.md``.
 """
 
@@ -13,19 +15,24 @@ import contextlib
 import csv
 import io
 import json
+import math
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from hwpg_cli.errors import BadInput
-from hwpg_cli.io.export_hrpsys import atomic_outputs
+from hwpg_cli.io.atomic import atomic_outputs, write_bytes
 
 #: attributes that are HDF5 plumbing, not content
 _PLUMBING = {"DIMENSION_LIST", "REFERENCE_LIST", "CLASS", "NAME", "units", "frame"}
 _VECTOR = {2: ("x", "y"), 3: ("x", "y", "z")}
 _QUAT = ("qx", "qy", "qz", "qw")
 _NOT_PER_SAMPLE = ("footsteps/", "joints/limits/")
+
+
+def _json_number(x):  # noqa: ANN001, ANN202 - a numpy scalar's item
+    return x if not isinstance(x, float) or math.isfinite(x) else None
 
 
 def _unit(u: str) -> str:
@@ -36,9 +43,12 @@ def _str(v) -> str:
     if isinstance(v, bytes):
         return v.decode("utf-8", errors="replace")
     if isinstance(v, np.ndarray):
-        return json.dumps([_str(x) if isinstance(x, (bytes, str, np.str_)) else x.item() for x in v.ravel()])
+        return json.dumps([_str(x) if isinstance(x, (bytes, str, np.str_)) else _json_number(x.item())
+                           for x in v.ravel()])
     if isinstance(v, np.generic):
-        return repr(v.item())
+        v = v.item()
+    if isinstance(v, float) and not math.isfinite(v):
+        return ""  # as in the value cells: no NaN or inf text in an exported file
     return v if isinstance(v, str) else repr(v)
 
 
@@ -89,7 +99,8 @@ def _csv_text(header: list[str], cols: list) -> str:
     for c in cols:
         if isinstance(c, np.ndarray):
             c = c.astype(int) if c.dtype.kind == "b" else c
-            lists.append(c.tolist())
+            # no value (NaN: not simulated after a fall; ±inf: no limit) is an empty cell
+            lists.append([x if math.isfinite(x) else None for x in c.tolist()] if c.dtype.kind == "f" else c.tolist())
         else:
             lists.append(list(c))
     buf = io.StringIO()
@@ -182,13 +193,16 @@ def export_csv(f, directory: str | Path) -> list[Path]:
         parent = directory.parent if str(directory.parent) else Path(".")
         if not parent.is_dir():
             raise BadInput(f"{directory}: the folder {parent} does not exist")
-        directory.mkdir()
+        try:
+            directory.mkdir()
+        except OSError as exc:
+            raise BadInput(f"{directory}: cannot create the folder ({exc.strerror or exc})") from None
         created = True
     paths = [directory / name for name in tables]
     try:
         with atomic_outputs(paths) as temps:
             for tmp, text in zip(temps, tables.values()):
-                tmp.write_text(text, encoding="utf-8")
+                write_bytes(tmp, text.encode("utf-8"))
     except BaseException:
         if created:
             with contextlib.suppress(OSError):

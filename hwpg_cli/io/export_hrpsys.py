@@ -6,71 +6,25 @@ increasing); ``PREFIX.joints`` names the ``.pos`` columns. Conventions in
 ``docs/export.md`` and ``../shared/guide/CONVENTIONS.md``.
 
 Every file is written to a temporary file beside its target first; only when all
-are complete are they renamed into place (:func:`atomic_outputs`).
+are complete are they renamed into place (:func:`hwpg_cli.io.atomic.atomic_outputs`).
 """
 
 from __future__ import annotations
 
-import contextlib
 import io
-import os
-import tempfile
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
-from hwpg_cli.errors import BadInput, HwpgError, TrajectoryFileError
+from hwpg_cli.errors import BadInput, TrajectoryFileError
+from hwpg_cli.io.atomic import atomic_outputs, write_bytes
 
 TIME_FORMAT = "%.6f"  # [s]: µs resolution
 VALUE_FORMAT = "%.10f"  # [rad] or [m]
 #: hrpsys end-effector names in the order of a typical ``end_effectors`` configuration
 DEFAULT_LIMBS = ("rleg", "lleg", "rarm", "larm")
 LIMB_SIDES = {"rleg": "right", "lleg": "left"}
-TEMP_PREFIX = ".hwpg-tmp-"
-
-
-@contextlib.contextmanager
-def atomic_outputs(paths: Sequence[Path]) -> Iterator[list[Path]]:
-    """Yield one temporary path per target (same folder); rename them all onto the targets on success.
-
-    All-or-nothing as far as the file system allows: nothing is renamed until every
-    file is written, and on any exception every temporary file is removed and the
-    targets are left as they were.
-    """
-    paths = [Path(p) for p in paths]
-    for p in paths:
-        if p.is_dir():
-            raise BadInput(f"{p}: is a directory (expected an output file path)")
-        parent = p.parent if str(p.parent) else Path(".")
-        if not parent.is_dir():
-            raise BadInput(f"{p}: the folder {parent} does not exist")
-        if not os.access(parent, os.W_OK | os.X_OK):
-            raise BadInput(f"{p}: the folder {parent} is not writable")
-    temps: list[Path] = []
-    try:
-        for p in paths:
-            fd, name = tempfile.mkstemp(prefix=TEMP_PREFIX, suffix=p.suffix, dir=p.parent)
-            os.close(fd)
-            temps.append(Path(name))
-        yield temps
-        umask = os.umask(0)
-        os.umask(umask)
-        for t, p in zip(temps, paths):
-            with contextlib.suppress(OSError):
-                os.chmod(t, (p.stat().st_mode & 0o7777) if p.exists() else 0o666 & ~umask)
-        for t, p in zip(temps, paths):
-            os.replace(t, p)
-    except OSError as exc:
-        for t in temps:
-            t.unlink(missing_ok=True)
-        if isinstance(exc, HwpgError):
-            raise
-        raise HwpgError(f"cannot write {', '.join(map(str, paths))} ({exc.strerror or exc})") from exc
-    except BaseException:
-        for t in temps:
-            t.unlink(missing_ok=True)
-        raise
 
 
 def rpy_from_quaternion(quat: np.ndarray) -> np.ndarray:
@@ -175,5 +129,5 @@ def export_hrpsys(f, prefix: str | Path, *, optionaldata: bool = True,
     paths = [prefix.with_name(prefix.name + suffix) for suffix in tables]
     with atomic_outputs(paths) as temps:
         for tmp, text in zip(temps, tables.values()):
-            tmp.write_text(text, encoding="ascii")
+            write_bytes(tmp, text.encode("ascii"))
     return paths

@@ -57,11 +57,11 @@ def write_trajectory(path: Path, root_attrs: Mapping[str, Any], datasets: Mappin
             dimension scale.
         group_attrs: ``"group" → {attribute: value}`` for groups (created if needed).
     """
-    import h5py
+    from hwpg_cli.io.h5image import hdf5_in_memory
 
     time = datasets["time"].values
     n = time.shape[0]
-    with h5py.File(path, "w", track_order=True) as f:
+    with hdf5_in_memory(path, track_order=True) as f:
         f.attrs["format"] = FORMAT
         f.attrs["format_version"] = FORMAT_VERSION
         for key, value in root_attrs.items():
@@ -104,6 +104,8 @@ def open_trajectory(path: str | Path, mode: str = "r"):
         raise TrajectoryFileError(f"{path}: no such file")
     if path.is_dir():
         raise TrajectoryFileError(f"{path}: is a directory (expected an hwpg HDF5 trajectory file)")
+    if not path.is_file():  # a FIFO or a device would block or never end
+        raise TrajectoryFileError(f"{path}: is not a regular file (expected an hwpg HDF5 trajectory file)")
     try:
         is_hdf5 = h5py.is_hdf5(path)
     except OSError as exc:
@@ -140,18 +142,19 @@ def check_trajectory(f, path: Path) -> None:
         )
     if version < 1:
         raise TrajectoryFileError(f"{path}: invalid format_version {version}")
+    import h5py
+
+    from hwpg_cli.io.trajectory_checks import check_contents
+
     required = REQUIRED + (REQUIRED_MULTIBODY if bool(f.attrs.get("multibody", False)) else ())
     try:
-        n = f["time"].shape[0] if "time" in f else None
         for name in required:
             if name not in f:
                 raise TrajectoryFileError(f"{path}: missing dataset /{name}")
-            shape = f[name].shape
-            if name.startswith("footsteps/"):
-                continue
-            if not shape or shape[0] != n:
-                raise TrajectoryFileError(f"{path}: /{name} has {shape[0] if shape else 0} rows, /time has {n}")
-    except (OSError, KeyError, RuntimeError) as exc:
+            if not isinstance(f[name], h5py.Dataset):
+                raise TrajectoryFileError(f"{path}: /{name} is a group (expected a dataset)")
+        check_contents(f, path)
+    except (OSError, KeyError, RuntimeError, ValueError, TypeError) as exc:
         raise TrajectoryFileError(f"{path}: corrupt HDF5 file ({_short(exc)})") from exc
 
 

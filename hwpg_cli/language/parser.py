@@ -113,6 +113,8 @@ def read_script(path: str | Path) -> tuple[str, str]:
         raise ScriptError("no such file (expected a command script)", file=name, line=0, col=0)
     if p.is_dir():
         raise ScriptError("is a directory (expected a command script file)", file=name, line=0, col=0)
+    if not p.is_file():  # reading a FIFO or a device would block or never end
+        raise ScriptError("is not a regular file (expected a command script file)", file=name, line=0, col=0)
     try:
         size = p.stat().st_size
         if size > MAX_SCRIPT_BYTES:

@@ -16,7 +16,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from hwpg_cli.language.tokens import Location, Token
+from hwpg_cli.language.tokens import Location, Token, read_number
 
 
 @dataclass(frozen=True)
@@ -75,11 +75,10 @@ class Arg:
                 hint = f"; did you mean {' or '.join(near)}?" if near else ""
                 raise tok.loc.error(f"{where}: unknown value {text!r} (expected {self.expected()}){hint}")
             return text
-        try:
-            value: float | int = int(text) if self.kind is int else float(text)
-        except ValueError:
+        value = read_number(text, integer=self.kind is int)
+        if value is None:
             raise tok.loc.error(f"{where}: {text!r} is not {'an integer' if self.kind is int else 'a number'} "
-                                f"(expected {self.expected()})") from None
+                                f"(expected {self.expected()})")
         if not math.isfinite(value):
             raise tok.loc.error(f"{where}: {text} is not finite (expected {self.expected()})")
         if (self.positive and value <= 0) or (self.minimum is not None and value < self.minimum) or (

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
 import numpy as np
 
+from hwpg_cli import signals
 from hwpg_cli.errors import OptionError
-from hwpg_cli.io.atomic import atomic_output
+from hwpg_cli.io.atomic import atomic_output, commit_folder, new_temporary_folder
 
 #: camera following the robot: distance [m], yaw and pitch [deg], target height [m]
 CAMERA_DISTANCE = 2.6
@@ -52,6 +54,8 @@ class FrameRecorder:
         self.frame_ms = max(20, int(round(every * control_period * 1000)))
         self.gif_frames: list = []
         self.count = 0
+        # frames are staged in a temporary folder: an interrupted run leaves none of them
+        self.staging = new_temporary_folder(frames_dir) if frames_dir is not None else None
 
     def __call__(self, k: int, world, rec) -> None:
         if k % self.every:
@@ -60,19 +64,28 @@ class FrameRecorder:
 
         rgb = render(world, rec.base_position[k], self.size)
         img = Image.fromarray(rgb)
-        if self.frames_dir is not None:
-            img.save(self.frames_dir / f"frame_{self.count:05d}.png")
+        if self.staging is not None:
+            img.save(self.staging / f"frame_{self.count:05d}.png")
+            signals.phase("frames")
         if self.gif is not None:
             self.gif_frames.append(img.convert("P", palette=Image.Palette.ADAPTIVE, colors=128))
         self.count += 1
 
     def finish(self) -> None:
-        """Write the GIF (atomically), if one was asked for."""
-        if self.gif is None or not self.gif_frames:
-            return
-        with atomic_output(self.gif) as tmp:
-            first, rest = self.gif_frames[0], self.gif_frames[1:]
-            first.save(tmp, format="GIF", save_all=True, append_images=rest, duration=self.frame_ms, loop=0)
+        """Write the GIF (atomically) and move the frames into their folder, if asked for."""
+        if self.gif is not None and self.gif_frames:
+            with atomic_output(self.gif) as tmp:
+                first, rest = self.gif_frames[0], self.gif_frames[1:]
+                first.save(tmp, format="GIF", save_all=True, append_images=rest, duration=self.frame_ms, loop=0)
+        if self.staging is not None and self.frames_dir is not None:
+            commit_folder(self.staging, self.frames_dir)
+            self.staging = None
+
+    def discard(self) -> None:
+        """Remove the staged frames (a failed or interrupted run)."""
+        if self.staging is not None:
+            shutil.rmtree(self.staging, ignore_errors=True)
+            self.staging = None
 
 
 def render(world, target: np.ndarray, size: tuple[int, int]) -> np.ndarray:

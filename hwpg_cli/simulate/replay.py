@@ -25,6 +25,10 @@ from hwpg_cli.simulate.world import World
 FEET_MODELS = ("box", "mesh")
 
 
+#: the longest settling time before the plan [s] (longer only burns the CPU)
+MAX_SETTLE = 60.0
+
+
 @dataclass(frozen=True)
 class ReplayOptions:
     """How to replay.
@@ -62,8 +66,8 @@ class ReplayOptions:
             raise OptionError(f"--dt {self.dt} s: expected 0 < dt <= the plan's control period {control_period} s")
         if self.friction <= 0:
             raise OptionError(f"--friction {self.friction}: expected > 0")
-        if self.settle < 0:
-            raise OptionError(f"--settle {self.settle} s: expected >= 0")
+        if not 0 <= self.settle <= MAX_SETTLE:
+            raise OptionError(f"--settle {self.settle} s: expected 0 to {MAX_SETTLE:g} s")
         if self.kp <= 0 or self.kd < 0:
             raise OptionError(f"--kp {self.kp} / --kd {self.kd}: expected kp > 0, kd >= 0")
         if self.feet not in FEET_MODELS:

@@ -9,13 +9,11 @@ from __future__ import annotations
 
 import datetime
 import importlib.metadata
-import shutil
 from pathlib import Path
 
 import numpy as np
 
 from hwpg_cli import __version__
-from hwpg_cli.errors import HwpgError
 from hwpg_cli.io.atomic import atomic_output
 from hwpg_cli.simulate import verdict as thresholds
 from hwpg_cli.simulate.world import GRAVITY, PLACEMENT_CLEARANCE
@@ -86,35 +84,30 @@ def simulation_attrs(plan, rec, verdict, options) -> dict[str, object]:
 
 def write_simulation(src: Path, dst: Path, datasets: dict, attrs: dict) -> None:
     """Copy ``src`` to ``dst`` (which may be ``src``) with a fresh ``/simulation`` group."""
-    import h5py
+    from hwpg_cli.io.h5image import hdf5_in_memory
 
     src, dst = Path(src), Path(dst)
-    with atomic_output(dst) as tmp:
-        try:
-            shutil.copyfile(src, tmp)
-        except OSError as exc:
-            raise HwpgError(f"{dst}: cannot write ({exc.strerror or exc})") from exc
-        with h5py.File(tmp, "r+") as f:
-            time_scale = f["time"] if "time" in f and f["time"].is_scale else None
-            if GROUP in f:
-                _remove_group(f, time_scale)
-            g = f.create_group(GROUP, track_order=True)
-            for key, value in attrs.items():
-                g.attrs[key] = value
-            n = f["time"].shape[0] if "time" in f else None
-            for name, (values, units, frame, extra) in datasets.items():
-                values = np.asarray(values)
-                big = values.size > 256
-                ds = g.create_dataset(name, data=values, compression="gzip" if big else None,
-                                      compression_opts=4 if big else None, shuffle=big)
-                ds.attrs["units"], ds.attrs["frame"] = units, frame
-                for key, value in extra.items():
-                    ds.attrs[key] = value
-                columns = _columns(f, name, values.shape)
-                if columns and "columns" not in extra:
-                    ds.attrs["columns"] = ",".join(columns)
-                if time_scale is not None and values.ndim >= 1 and values.shape[0] == n:
-                    ds.dims[0].attach_scale(time_scale)
+    with atomic_output(dst) as tmp, hdf5_in_memory(tmp, source=src) as f:
+        time_scale = f["time"] if "time" in f and f["time"].is_scale else None
+        if GROUP in f:
+            _remove_group(f, time_scale)
+        g = f.create_group(GROUP, track_order=True)
+        for key, value in attrs.items():
+            g.attrs[key] = value
+        n = f["time"].shape[0] if "time" in f else None
+        for name, (values, units, frame, extra) in datasets.items():
+            values = np.asarray(values)
+            big = values.size > 256
+            ds = g.create_dataset(name, data=values, compression="gzip" if big else None,
+                                  compression_opts=4 if big else None, shuffle=big)
+            ds.attrs["units"], ds.attrs["frame"] = units, frame
+            for key, value in extra.items():
+                ds.attrs[key] = value
+            columns = _columns(f, name, values.shape)
+            if columns and "columns" not in extra:
+                ds.attrs["columns"] = ",".join(columns)
+            if time_scale is not None and values.ndim >= 1 and values.shape[0] == n:
+                ds.dims[0].attach_scale(time_scale)
 
 
 def _remove_group(f, time_scale) -> None:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -10,6 +9,7 @@ from pathlib import Path
 
 import click
 
+from hwpg_cli import signals
 from hwpg_cli.errors import OptionError, PlanRejected
 from hwpg_cli.io.atomic import check_output_path
 from hwpg_cli.simulate.frames import FrameRecorder, default_every, follow_in_gui
@@ -47,21 +47,15 @@ def simulate_file(path: Path, output: Path | None, options: ReplayOptions, pictu
     echo = echo or click.echo
     plan = load_plan(path)
     options.check(plan.control_period)
-    if options.gui and sys.platform.startswith("linux") and not (
-            os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-        raise OptionError("--gui needs a display (DISPLAY is not set); use --gif or --frames to render headless")
+    if options.gui and sys.platform.startswith("linux"):
+        from hwpg_cli.simulate.display import check_display
+
+        check_display()
     mismatch = model_version_mismatch(plan.robot_model)
     if mismatch and not quiet:
         echo(f"hwpg simulate: warning: {mismatch}", err=True)
     out = Path(output) if output is not None else Path(path)
-    check_output_path(out)
-    if pictures.gif is not None:
-        check_output_path(pictures.gif)
-    if pictures.frames_dir is not None:
-        if pictures.frames_dir.exists() and not pictures.frames_dir.is_dir():
-            raise OptionError(f"--frames {pictures.frames_dir}: exists and is not a folder")
-        pictures.frames_dir.mkdir(parents=True, exist_ok=True)
-
+    _check_outputs(Path(path), out, pictures)
     hooks: list[Callable[..., None]] = []
     recorder = None
     if pictures.wanted:
@@ -76,13 +70,21 @@ def simulate_file(path: Path, output: Path | None, options: ReplayOptions, pictu
             hook(k, world, rec)
 
     bar = ProgressBar.for_terminal(f"simulate {Path(path).name}", float(plan.time[-1] - plan.time[0]), quiet)
+
+    def progress(fraction: float) -> None:
+        if fraction > 0:
+            signals.phase("simulate")
+        bar(fraction)
+
     try:
-        rec, verdict = replay_and_write(plan, Path(path), out, options, on_sample if hooks else None, bar)
+        rec, verdict = replay_and_write(plan, Path(path), out, options, on_sample if hooks else None, progress,
+                                        recorder.finish if recorder is not None else None)
     finally:
         bar.close()
+        if recorder is not None:
+            recorder.discard()
     written = f"{out}:/simulation"
     if recorder is not None:
-        recorder.finish()
         if pictures.frames_dir is not None:
             written += f", {recorder.count} frames in {pictures.frames_dir}/"
         if pictures.gif is not None:
@@ -97,13 +99,33 @@ def simulate_file(path: Path, output: Path | None, options: ReplayOptions, pictu
     return verdict
 
 
+def _check_outputs(path: Path, out: Path, pictures: Pictures) -> None:
+    """Refuse, before the replay, outputs that cannot be written (``hwpg_cli.io.atomic``)."""
+    check_output_path(out)
+    if pictures.gif is not None:
+        check_output_path(pictures.gif, inputs=(path,))
+    if pictures.frames_dir is not None:
+        if pictures.frames_dir.exists() and not pictures.frames_dir.is_dir():
+            raise OptionError(f"--frames {pictures.frames_dir}: exists and is not a folder")
+        pictures.frames_dir.parent.mkdir(parents=True, exist_ok=True)
+
+
 def replay_and_write(plan: PlanToReplay, path: Path, out: Path, options: ReplayOptions,
-                     on_sample: SampleHook | None = None, bar: ProgressBar | None = None) -> tuple[Recording, Verdict]:
-    """Replay ``plan`` (read from ``path``), judge it, write ``path`` + ``/simulation`` to ``out``."""
+                     on_sample: SampleHook | None = None, bar: Callable[[float], None] | None = None,
+                     pictures_done: Callable[[], None] | None = None) -> tuple[Recording, Verdict]:
+    """Replay ``plan`` (read from ``path``), judge it, write ``path`` + ``/simulation`` to ``out``.
+
+    ``pictures_done`` moves the frames and the GIF into place, with the file: a signal
+    during the writes lets them all finish, then ends the run (exit 130/143).
+    """
     options = with_robot_settings(options, plan.robot)
     rec = replay(plan, options, on_sample, bar)
     verdict, series = judge(plan, rec)
-    write_simulation(path, out, simulation_datasets(plan, rec, series), simulation_attrs(plan, rec, verdict, options))
+    with signals.deferred():
+        write_simulation(path, out, simulation_datasets(plan, rec, series),
+                         simulation_attrs(plan, rec, verdict, options))
+        if pictures_done is not None:
+            pictures_done()
     return rec, verdict
 
 

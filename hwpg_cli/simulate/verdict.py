@@ -5,7 +5,8 @@ Fall (checked on every recorded sample, against the plan at the same time):
 - the base (waist) origin is more than :data:`FALL_HEIGHT_FRACTION` of the
   planned initial base height below the planned base height (Talos: 0.20 m), or
 - the trunk is tilted more than :data:`FALL_TILT_DEG` from the planned base
-  orientation (the angle between the measured and planned base z axes).
+  orientation (the angle between the measured and planned base z axes), or
+- the simulated base pose is NaN or infinite (the simulation diverged).
 
 Metrics (over the samples simulated before the fall, if any):
 
@@ -57,6 +58,8 @@ class FallDetector:
 
     def check(self, k: int, base_position: np.ndarray, base_orientation: np.ndarray) -> str:
         """Empty string, or why the robot is considered fallen at sample ``k``."""
+        if not (np.all(np.isfinite(base_position)) and np.all(np.isfinite(base_orientation))):
+            return "the simulation state became NaN or infinite (a diverging simulation is a failure)"
         drop = self.z_plan[k] - base_position[2]
         if drop > self.height_margin:
             return f"base {drop:.2f} m below the plan (threshold {self.height_margin:.2f} m)"

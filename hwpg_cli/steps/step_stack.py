@@ -52,7 +52,11 @@ REGISTRY.register(CommandSpec(
     help="the walk: 0 = :stepseq x y θ per step, 2 = stepping over :obstacleparameters (x y θ), 5 = :stepseq x y "
          "θ tss tds per step; other modes are refused"), HANDLER)
 
-_TRIPLET = (Arg("x", float, "m"), Arg("y", float, "m"), Arg("theta", float, "deg"))
+#: a step offset beyond this is a typo, not a step (and 1e308 would overflow the geometry) [m]
+MAX_STEP_OFFSET = 100.0
+_TRIPLET = (Arg("x", float, "m", minimum=-MAX_STEP_OFFSET, maximum=MAX_STEP_OFFSET),
+            Arg("y", float, "m", minimum=-MAX_STEP_OFFSET, maximum=MAX_STEP_OFFSET),
+            Arg("theta", float, "deg", minimum=-3600.0, maximum=3600.0))
 _QUINTUPLET = _TRIPLET + (Arg("tss", float, "s", positive=True), Arg("tds", float, "s", positive=True))
 
 

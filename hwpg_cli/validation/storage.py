@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
 
 import numpy as np
@@ -99,15 +98,12 @@ def store_report(path: str | Path, report: ValidationReport) -> None:
     The file is copied to a temporary file in its folder, the group is written there,
     and the copy is renamed onto the file: a failure leaves the file as it was.
     """
-    import h5py
-
     from hwpg_cli.io.atomic import atomic_output
+    from hwpg_cli.io.h5image import hdf5_in_memory
 
     path = Path(path)
-    with atomic_output(path) as tmp:
-        shutil.copyfile(path, tmp)
-        with h5py.File(tmp, "r+") as f:
-            write_validation(f, report)
+    with atomic_output(path) as tmp, hdf5_in_memory(tmp, source=path) as f:
+        write_validation(f, report)
 
 
 def _read(f, path: Path) -> tuple[dict, dict]:
