@@ -348,3 +348,12 @@ def test_gui_without_a_reachable_display_fails_fast(short_plan, tmp_path, displa
             server.close()
     assert "--gui" in line
     assert not (tmp_path / "s.h5").exists()
+
+
+@pytest.mark.parametrize("script, advice", [
+    (":stepheight 2.0\n" + SHORT, "lower :stepheight"),  # the swing lifts the foot out of reach
+    (":stepseq 0.0 -0.085 0.0\n 0.9 0.17 0.0\n 0.0 -0.17 0.0\n", "shorten the steps")])
+def test_out_of_reach_advice_names_the_cause(tmp_path, script, advice):
+    (tmp_path / "s.txt").write_text(script)
+    line = one_line(hwpg("plan", tmp_path / "s.txt", "-o", tmp_path / "s.h5", "--no-validate"), 3)
+    assert "out of reach" in line and advice in line

@@ -123,7 +123,7 @@ class WaistBoundRealization:
                     raise OutOfReach(
                         f"the {side} foot is out of reach at t = {time[k]:.3f} s: hip–ankle distance "
                         f"{res_reach[k] * length:.5f} m, {res_reach[k] * 100:.2f} % of the leg length {length:.5f} m "
-                        "(lower :comheight, shorten the steps, or check the step sequence)", side)
+                        f"({reach_advice(pos, base_pos, k)})", side)
             q[:, self.robot.legs[side].q_idx] = res_q
             reach[:, i] = res_reach
         if self.arm_gain and self.robot.arm_swing is not None:
@@ -144,8 +144,7 @@ class WaistBoundRealization:
         if not res.converged.all():
             k = int(np.argmin(res.converged))
             raise OutOfReach(f"the {side} foot is out of reach at t = {time[k]:.3f} s: "
-                             f"{why_unreachable(chain, res, k)} (lower :comheight, shorten the steps, or check "
-                             "the step sequence)", side)
+                             f"{why_unreachable(chain, res, k)} ({reach_advice(pos, base_pos, k)})", side)
         return res.q, res.reach
 
     def moving_joints(self) -> list[int]:
@@ -184,3 +183,17 @@ def _quat_to_matrix(qxyzw: np.ndarray) -> np.ndarray:
 
     x, y, z, w = qxyzw
     return pin.Quaternion(w, x, y, z).toRotationMatrix()
+
+
+def reach_advice(foot: np.ndarray, base: np.ndarray, k: int) -> str:
+    """What to change when the foot at ``foot[k]`` [m] is out of reach of the waist at ``base[k]`` [m].
+
+    The larger of the two ways the foot left its standing pose names the cause: its
+    lift above its lowest height (the swing, :stepheight) or its horizontal distance
+    from the waist (the steps).
+    """
+    lift = float(foot[k, 2] - np.min(foot[:, 2]))
+    horizontal = float(np.hypot(*(foot[k, :2] - base[k, :2])))
+    if lift > horizontal:
+        return f"the swing foot is {lift:.2f} m up: lower :stepheight, or check the step sequence"
+    return "lower :comheight, shorten the steps, or check the step sequence"
