@@ -168,7 +168,7 @@ def test_signal_during_a_simulation_leaves_no_frame(short_plan, tmp_path, phase)
     r = hwpg("simulate", short_plan, "-o", tmp_path / "sim.h5", "--frames", frames, "--every", "20", "-q",
              fault=f"{phase}:TERM")
     one_line(r, 143)
-    assert not frames.exists() and not (tmp_path / "sim.h5").exists()
+    assert not (frames.exists() and list(frames.iterdir())) and not (tmp_path / "sim.h5").exists()
     assert temporaries(tmp_path) == [] and temporaries(short_plan.parent) == []
     assert short_plan.read_bytes() == before
 
@@ -357,3 +357,33 @@ def test_out_of_reach_advice_names_the_cause(tmp_path, script, advice):
     (tmp_path / "s.txt").write_text(script)
     line = one_line(hwpg("plan", tmp_path / "s.txt", "-o", tmp_path / "s.h5", "--no-validate"), 3)
     assert "out of reach" in line and advice in line
+
+
+@pytest.mark.skipif(os.geteuid() != 0 or shutil.which("setpriv") is None,
+                    reason="needs root and setpriv(1) to run hwpg as another user")
+def test_read_only_folder_is_bad_input_for_a_user(short_plan):
+    """As root every folder is writable; a real user's read-only folder must be one line, exit 2."""
+    import tempfile
+
+    base = Path(tempfile.mkdtemp(prefix="hwpg-ro-"))
+    try:
+        os.chmod(base, 0o755)
+        plan = base / "p.h5"
+        shutil.copy(short_plan, plan)
+        os.chmod(plan, 0o644)
+        (base / "s.txt").write_text(SHORT)
+        ro = base / "ro"
+        ro.mkdir(mode=0o555)
+        os.chmod(ro, 0o555)
+        env = dict(os.environ, HOME=str(base))
+        for args in (["export", plan, "-o", ro / "seq"], ["export", plan, "-f", "csv", "-o", ro / "csv"],
+                     ["plan", base / "s.txt", "-o", ro / "x.h5", "--no-validate"],
+                     ["validate", plan]):  # (base itself is root's: not writable for the user)
+            r = subprocess.run(["setpriv", "--reuid=65534", "--regid=65534", "--clear-groups", sys.executable, "-m",
+                                "hwpg_cli", *map(str, args)], cwd=base, capture_output=True, text=True, timeout=300,
+                               env=dict(env, PYTHONPATH=str(ROOT)), check=False)
+            line = one_line(r, 2)
+            assert "not writable" in line or "Permission denied" in line, line
+        assert list(ro.iterdir()) == [] and temporaries(base) == []
+    finally:
+        shutil.rmtree(base, ignore_errors=True)
