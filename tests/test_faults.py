@@ -387,3 +387,19 @@ def test_read_only_folder_is_bad_input_for_a_user(short_plan):
         assert list(ro.iterdir()) == [] and temporaries(base) == []
     finally:
         shutil.rmtree(base, ignore_errors=True)
+
+
+def test_a_diverging_simulation_is_a_fall_not_stood():
+    import numpy as np
+
+    from hwpg_cli.simulate.verdict import FallDetector
+
+    class Plan:  # the planned base: standing still at 1 m
+        q = np.tile([0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0], (3, 1))
+
+    detector = FallDetector(Plan())
+    upright = np.array([0.0, 0.0, 0.0, 1.0])
+    assert detector.check(1, np.array([0.0, 0.0, 1.0]), upright) == ""
+    for position, orientation in ((np.array([np.nan, 0.0, 1.0]), upright),
+                                  (np.array([0.0, 0.0, 1.0]), np.array([0.0, 0.0, np.inf, 1.0]))):
+        assert "NaN or infinite" in detector.check(1, position, orientation)

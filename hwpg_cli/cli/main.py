@@ -133,4 +133,7 @@ def main(argv: list[str] | None = None) -> None:
         )
         code = EXIT_RUNTIME
     sys.stdout.flush()
+    if code in (EXIT_SIGINT, EXIT_SIGTERM):
+        sys.stderr.flush()
+        os._exit(code)  # no atexit joins: a process pool's manager thread may wait on the workers just stopped
     sys.exit(code)
