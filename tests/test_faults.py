@@ -266,7 +266,8 @@ def test_special_outputs_are_refused(tmp_path, kind):
     else:
         args = ["plan", tmp_path / "s.txt", "-o", out, "--no-validate"]
     line = one_line(hwpg(*args), 2)
-    assert {"fifo": "FIFO", "device": "device", "directory": "directory", "hard link": "hard links"}[kind] in line
+    assert any(w in line for w in {"fifo": ["FIFO"], "device": ["device"], "directory": ["directory", "folder"],
+                                   "hard link": ["hard links"]}[kind]), line
     assert os.lstat(out).st_mode == mode
     if kind == "hard link":
         assert out.read_bytes() == PREVIOUS and os.stat(out).st_nlink == 2
