@@ -47,15 +47,11 @@ def simulate_file(path: Path, output: Path | None, options: ReplayOptions, pictu
     echo = echo or click.echo
     plan = load_plan(path)
     options.check(plan.control_period)
-    if options.gui and sys.platform.startswith("linux"):
-        from hwpg_cli.simulate.display import check_display
-
-        check_display()
     mismatch = model_version_mismatch(plan.robot_model)
     if mismatch and not quiet:
         echo(f"hwpg simulate: warning: {mismatch}", err=True)
     out = Path(output) if output is not None else Path(path)
-    _check_outputs(Path(path), out, pictures)
+    _check_before_replay(Path(path), out, pictures, options)
     hooks: list[Callable[..., None]] = []
     recorder = None
     if pictures.wanted:
@@ -99,8 +95,12 @@ def simulate_file(path: Path, output: Path | None, options: ReplayOptions, pictu
     return verdict
 
 
-def _check_outputs(path: Path, out: Path, pictures: Pictures) -> None:
-    """Refuse, before the replay, outputs that cannot be written (``hwpg_cli.io.atomic``)."""
+def _check_before_replay(path: Path, out: Path, pictures: Pictures, options: ReplayOptions) -> None:
+    """Refuse, before the replay, a display that does not answer and outputs that cannot be written."""
+    if options.gui and sys.platform.startswith("linux"):
+        from hwpg_cli.simulate.display import check_display
+
+        check_display()
     check_output_path(out)
     if pictures.gif is not None:
         check_output_path(pictures.gif, inputs=(path,))
