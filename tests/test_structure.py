@@ -23,7 +23,6 @@ ALLOWED: frozenset[str] = frozenset({
     "hwpg_cli/com/pbw/banded.py::banded_qp",
     "hwpg_cli/com/pbw/banded.py::solve",
     "hwpg_cli/com/pbw/solvers.py",
-    "hwpg_cli/com/pbw/strategy.py::_generate",
     "hwpg_cli/plot/data.py::_load",
     "hwpg_cli/plot/topview.py::draw_top_view",
     "hwpg_cli/posture/leg_ik.py::from_model",

@@ -28,6 +28,7 @@ from hwpg_cli.com.kajita import cart_table_trajectory
 from hwpg_cli.core.algorithms import Algorithm, register_algorithm
 
 if TYPE_CHECKING:
+    from hwpg_cli.com.pbw.constraints import SupportPolygons
     from hwpg_cli.com.pbw.solvers import SolveStats
 from hwpg_cli.errors import PlanRejected
 from hwpg_cli.language.registry import REGISTRY, Arg, CommandSpec
@@ -313,28 +314,33 @@ class PbwQpCom:
                     f"{stats.backend} is not accurate enough: choose another with "
                     f":setpbwparameters SOLVER, or lower the margins)")
         com = cart_table_trajectory(problem, states, zmp)
-        verts, counts = polys.vertex_table()
-        idx = polys.index[:rows]
-        t = (np.arange(rows) + 1) * T
-        P = len(polys.polygons)
-        t_start = np.full(P, np.nan)
-        t_end = np.full(P, np.nan)
-        for i in range(P):
-            sel = np.nonzero(idx == i)[0]
-            if sel.size:
-                t_start[i], t_end[i] = t[sel[0]], t[sel[-1]]
-        extra = {
-            "zmp/heuristic": (np.array(problem.zmp.xy[:rows]), "m", "world"),
-            "pbw/polygons": (verts, "m", "world"),
-            "pbw/vertex_count": (counts, "", ""),
-            "pbw/polygon_index": (idx.astype(np.int32), "", ""),
-            "pbw/polygon_t_start": (t_start, "s", ""),
-            "pbw/polygon_t_end": (t_end, "s", ""),
-            "pbw/polygon_step": (np.array([p.phase.step for p in polys.polygons], dtype=np.int32), "", ""),
-            "pbw/margin": (margin, "m", "world"),
-        }
         return ComTrajectory(position=com.position, velocity=com.velocity, acceleration=com.acceleration,
-                             yaw=com.yaw, zmp_reference=com.zmp_reference, extra=extra)
+                             yaw=com.yaw, zmp_reference=com.zmp_reference,
+                             extra=_datasets(problem, polys, margin, rows, T))
+
+
+def _datasets(problem: ComProblem, polys: SupportPolygons, margin: np.ndarray, rows: int, T: float) -> dict:
+    """The file datasets of a PBW plan: the heuristic reference, the polygons and the ZMP's margin [m]."""
+    verts, counts = polys.vertex_table()
+    idx = polys.index[:rows]
+    t = (np.arange(rows) + 1) * T
+    P = len(polys.polygons)
+    t_start = np.full(P, np.nan)
+    t_end = np.full(P, np.nan)
+    for i in range(P):
+        sel = np.nonzero(idx == i)[0]
+        if sel.size:
+            t_start[i], t_end[i] = t[sel[0]], t[sel[-1]]
+    return {
+        "zmp/heuristic": (np.array(problem.zmp.xy[:rows]), "m", "world"),
+        "pbw/polygons": (verts, "m", "world"),
+        "pbw/vertex_count": (counts, "", ""),
+        "pbw/polygon_index": (idx.astype(np.int32), "", ""),
+        "pbw/polygon_t_start": (t_start, "s", ""),
+        "pbw/polygon_t_end": (t_end, "s", ""),
+        "pbw/polygon_step": (np.array([p.phase.step for p in polys.polygons], dtype=np.int32), "", ""),
+        "pbw/margin": (margin, "m", "world"),
+    }
 
 
 register_algorithm(Algorithm(
