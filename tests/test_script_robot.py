@@ -22,11 +22,11 @@ def test_the_hrp2_scripts_declare_their_robot():
 
 def test_declared_robot_is_used_and_overridden(tmp_path):
     out = tmp_path / "a.h5"
-    r = run_hwpg("plan", "commands/hrp2-listing1.txt", "-o", out, "-q")
+    r = run_hwpg("plan", "commands/hrp2-listing1.txt", "-o", out, "-q", "--lenient")
     assert r.returncode == 0, r.stderr
     with h5py.File(out) as f:
         assert f.attrs["robot"] == "hrp2-lipm" and not f.attrs["multibody"]
-    r = run_hwpg("plan", "commands/hrp2-listing1.txt", "--robot", "talos", "-o", out, "-q")
+    r = run_hwpg("plan", "commands/hrp2-listing1.txt", "--robot", "talos", "-o", out, "-q", "--lenient")
     assert r.returncode == 0, r.stderr
     with h5py.File(out) as f:
         assert f.attrs["robot"] == "talos"
@@ -61,7 +61,7 @@ def test_robot_file_relative_to_the_script(tmp_path):
     (folder / "w.txt").write_text(WALK.replace(":robot hrp2-lipm", ":robot mine.toml"))
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
-    r = run_hwpg("plan", folder / "w.txt", "-o", elsewhere / "w.h5", "-q", cwd=elsewhere)
+    r = run_hwpg("plan", folder / "w.txt", "-o", elsewhere / "w.h5", "-q", "--lenient", cwd=elsewhere)
     assert r.returncode == 0, r.stderr
     with h5py.File(elsewhere / "w.h5") as f:
         assert f.attrs["robot"] == "hrp2-lipm"

@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from hwpg_cli.errors import HwpgError, RobotFileError, TrajectoryFileError
-from hwpg_cli.io.trajectory_file import open_trajectory
+from hwpg_cli.errors import RobotFileError, TrajectoryFileError
+from hwpg_cli.io.reading import load_trajectory, optional, read, text
 
 SIDES = ("left", "right")
 
@@ -95,23 +95,6 @@ class PlotData:
         return f"{self.script_name} — {self.robot}"
 
 
-def _text(v) -> str:
-    return v.decode("utf-8", errors="replace") if isinstance(v, bytes) else str(v)
-
-
-def _read(f, name: str, n: int | None, width: int | None = None, dtype=float) -> np.ndarray:
-    arr = np.asarray(f[name][()], dtype=dtype)
-    if n is not None and (arr.ndim == 0 or arr.shape[0] != n):
-        raise TrajectoryFileError(f"/{name} has {arr.shape[0] if arr.ndim else 0} rows, /time has {n}")
-    if width is not None and (arr.ndim != 2 or arr.shape[1] != width):
-        raise TrajectoryFileError(f"/{name} has shape {arr.shape}, expected (rows, {width})")
-    return arr
-
-
-def _optional(f, name: str, n: int | None, width: int | None = None, dtype=float) -> np.ndarray | None:
-    return _read(f, name, n, width, dtype) if name in f else None
-
-
 def load_plot_data(path: str | Path) -> PlotData:
     """Read a trajectory file for plotting.
 
@@ -119,34 +102,23 @@ def load_plot_data(path: str | Path) -> PlotData:
         TrajectoryFileError: (exit 2) not an hwpg trajectory, newer format, truncated,
             corrupt, or datasets with the wrong shapes.
     """
-    path = Path(path)
-    with open_trajectory(path) as f:
-        try:
-            return _load(f, path)
-        except TrajectoryFileError as exc:
-            msg = str(exc)
-            raise TrajectoryFileError(msg if msg.startswith(str(path)) else f"{path}: {msg}") from exc
-        except HwpgError:
-            raise
-        except (OSError, KeyError, ValueError, TypeError, RuntimeError, IndexError) as exc:
-            first = str(exc).splitlines()[0][:160] if str(exc) else type(exc).__name__
-            raise TrajectoryFileError(f"{path}: corrupt HDF5 file ({first})") from exc
+    return load_trajectory(path, _load)
 
 
 def _load(f, path: Path) -> PlotData:
-    time = _read(f, "time", None)
+    time = read(f, "time", None)
     if time.ndim != 1 or time.shape[0] < 1:
         raise TrajectoryFileError("/time is not a non-empty vector")
     n = time.shape[0]
     multibody = bool(f.attrs.get("multibody", False))
-    feet = {s: _read(f, f"feet/{s}/position", n, 3) for s in SIDES}
+    feet = {s: read(f, f"feet/{s}/position", n, 3) for s in SIDES}
     contact = None
     if all(f"feet/{s}/contact" in f for s in SIDES):
-        contact = {s: _read(f, f"feet/{s}/contact", n, dtype=bool) for s in SIDES}
+        contact = {s: read(f, f"feet/{s}/contact", n, dtype=bool) for s in SIDES}
     pitch = None
     if all(f"feet/{s}/pitch" in f for s in SIDES):
-        pitch = {s: _read(f, f"feet/{s}/pitch", n) for s in SIDES}
-    fs_pos = _read(f, "footsteps/position", None, 3)
+        pitch = {s: read(f, f"feet/{s}/pitch", n) for s in SIDES}
+    fs_pos = read(f, "footsteps/position", None, 3)
     m = fs_pos.shape[0]
     g = f["footsteps"]
     sole = None
@@ -155,31 +127,31 @@ def _load(f, path: Path) -> PlotData:
         sole = (xmin, xmax, ymin, ymax)
     footsteps = Footsteps(
         position=fs_pos,
-        yaw=_read(f, "footsteps/yaw", m) if "footsteps/yaw" in f else np.zeros(m),
-        side=_read(f, "footsteps/side", m, dtype=int) if "footsteps/side" in f else np.zeros(m, int),
-        t_land=_read(f, "footsteps/t_land", m) if "footsteps/t_land" in f else np.full(m, np.nan),
-        t_liftoff=_read(f, "footsteps/t_liftoff", m) if "footsteps/t_liftoff" in f else np.full(m, np.nan),
+        yaw=read(f, "footsteps/yaw", m) if "footsteps/yaw" in f else np.zeros(m),
+        side=read(f, "footsteps/side", m, dtype=int) if "footsteps/side" in f else np.zeros(m, int),
+        t_land=read(f, "footsteps/t_land", m) if "footsteps/t_land" in f else np.full(m, np.nan),
+        t_liftoff=read(f, "footsteps/t_liftoff", m) if "footsteps/t_liftoff" in f else np.full(m, np.nan),
         sole=sole,
     )
     data = PlotData(
         path=path,
-        script_name=_text(f.attrs.get("script_name", path.name)),
-        robot=_text(f.attrs.get("robot", "?")),
-        algorithm=_text(f.attrs.get("zmp_algorithm", "")),
+        script_name=text(f.attrs.get("script_name", path.name)),
+        robot=text(f.attrs.get("robot", "?")),
+        algorithm=text(f.attrs.get("zmp_algorithm", "")),
         stages=int(f.attrs.get("stages", 1)),
         multibody=multibody,
         time=time,
-        com=_read(f, "com/position", n, 3),
-        zmp_ref=_read(f, "zmp/reference", n, 2),
+        com=read(f, "com/position", n, 3),
+        zmp_ref=read(f, "zmp/reference", n, 2),
         feet=feet,
         contact=contact,
         pitch=pitch,
         footsteps=footsteps,
-        zmp_mb=_optional(f, "zmp/multibody", n, 2),
-        zmp_mb_stage1=_optional(f, "zmp/multibody_stage1", n, 2),
+        zmp_mb=optional(f, "zmp/multibody", n, 2),
+        zmp_mb_stage1=optional(f, "zmp/multibody_stage1", n, 2),
     )
     if "joints/q" in f:
-        q = _read(f, "joints/q", n)
+        q = read(f, "joints/q", n)
         if q.ndim != 2 or q.shape[1] < 7:
             raise TrajectoryFileError(f"/joints/q has shape {q.shape}, expected (N, 7 + joints)")
         data.waist = q[:, :3]
@@ -187,13 +159,13 @@ def _load(f, path: Path) -> PlotData:
     if "simulation" in f:
         data.simulation = _simulation(f["simulation"], n, data)
     if "obstacles/corners" in f:
-        corners = _read(f, "obstacles/corners", None)
+        corners = read(f, "obstacles/corners", None)
         if corners.ndim != 3 or corners.shape[1:] != (8, 3):
             raise TrajectoryFileError(f"/obstacles/corners has shape {corners.shape}, expected (K, 8, 3)")
         data.obstacles = corners
     if "pbw/polygons" in f and "pbw/vertex_count" in f:
-        polys = _read(f, "pbw/polygons", None)
-        count = _read(f, "pbw/vertex_count", polys.shape[0], dtype=int)
+        polys = read(f, "pbw/polygons", None)
+        count = read(f, "pbw/vertex_count", polys.shape[0], dtype=int)
         if polys.ndim != 3 or polys.shape[2] != 2 or (count < 0).any() or (count > polys.shape[1]).any():
             raise TrajectoryFileError(f"/pbw/polygons {polys.shape} and /pbw/vertex_count do not match")
         data.pbw_polygons = [polys[i, :c] for i, c in enumerate(count) if c >= 3]
@@ -202,7 +174,7 @@ def _load(f, path: Path) -> PlotData:
 
 def _leg_joints(f, q: np.ndarray, data: PlotData) -> Joints | None:
     g = f["joints"]
-    names = [_text(x) for x in g.attrs.get("joint_names", [])]
+    names = [text(x) for x in g.attrs.get("joint_names", [])]
     if names and names[0] == "root_joint":
         names = names[1:]
     if len(names) != q.shape[1] - 7:
@@ -211,14 +183,14 @@ def _leg_joints(f, q: np.ndarray, data: PlotData) -> Joints | None:
     legs = None
     if "legs" in g.attrs:
         try:
-            legs = json.loads(_text(g.attrs["legs"]))
+            legs = json.loads(text(g.attrs["legs"]))
         except ValueError:
             legs = None
     if legs is None and "robot_file" in f.attrs:
         from hwpg_cli.robot.robot_file import parse_robot_spec
 
         try:
-            spec = parse_robot_spec(_text(f.attrs["robot_file"]), "robot_file")
+            spec = parse_robot_spec(text(f.attrs["robot_file"]), "robot_file")
             legs = {s: list(spec.legs[s].joints) for s in SIDES}
         except (RobotFileError, KeyError):
             legs = None
@@ -231,15 +203,15 @@ def _leg_joints(f, q: np.ndarray, data: PlotData) -> Joints | None:
         data.notes.append(f"leg_joints: leg joint(s) {', '.join(missing)} not in /joints")
         return None
     nj = len(names)
-    lower = _read(f, "joints/limits/lower", nj) if "joints/limits/lower" in f else np.full(nj, np.nan)
-    upper = _read(f, "joints/limits/upper", nj) if "joints/limits/upper" in f else np.full(nj, np.nan)
+    lower = read(f, "joints/limits/lower", nj) if "joints/limits/lower" in f else np.full(nj, np.nan)
+    upper = read(f, "joints/limits/upper", nj) if "joints/limits/upper" in f else np.full(nj, np.nan)
     labels: dict[str, str] = {}
     if "robot_file" in f.attrs:
         from hwpg_cli.plot.joint_names import leg_joint_labels
         from hwpg_cli.robot.robot_file import parse_robot_spec
 
         try:
-            labels = leg_joint_labels(parse_robot_spec(_text(f.attrs["robot_file"]), "robot_file").urdf,
+            labels = leg_joint_labels(parse_robot_spec(text(f.attrs["robot_file"]), "robot_file").urdf,
                                       {s: list(legs[s]) for s in SIDES})
         except (RobotFileError, ValueError, RuntimeError, LookupError) as exc:
             data.notes.append(f"leg_joints: joints named as in the model ({str(exc).splitlines()[0][:80]})")
@@ -271,7 +243,7 @@ def _simulation(g, n: int, data: PlotData) -> Simulation | None:
     both = {s: v for s, v in forces.items() if v is not None}  # both feet's forces, or none
     tilt = np.asarray(g["tilt"][()], float) if "tilt" in g and g["tilt"].shape == (n,) else None
     return Simulation(base_position=base, com=opt("com", 3), cop=opt("cop", 2),
-                      verdict=_text(g.attrs.get("verdict", "?")),
+                      verdict=text(g.attrs.get("verdict", "?")),
                       fell_at=float(g.attrs.get("fell_at", np.nan)),
                       contact_force=both if len(both) == len(forces) else None,
                       tilt=tilt, fall_tilt=float(g.attrs.get("fall_tilt", np.nan)),

@@ -12,8 +12,8 @@ from typing import Any
 
 import numpy as np
 
-from hwpg_cli.errors import HwpgError, TrajectoryFileError
-from hwpg_cli.io.trajectory_file import open_trajectory
+from hwpg_cli.errors import TrajectoryFileError
+from hwpg_cli.io.reading import load_trajectory, optional, read, text
 
 SIDES = ("left", "right")
 
@@ -57,23 +57,6 @@ class ViewData:
         return int(self.time.shape[0])
 
 
-def _text(v: Any) -> str:
-    return v.decode("utf-8", errors="replace") if isinstance(v, bytes) else str(v)
-
-
-def _read(f: Any, name: str, rows: int | None, width: int | None = None, dtype: Any = float) -> np.ndarray:
-    arr = np.asarray(f[name][()], dtype=dtype)
-    if rows is not None and (arr.ndim == 0 or arr.shape[0] != rows):
-        raise TrajectoryFileError(f"/{name} has {arr.shape[0] if arr.ndim else 0} rows, /time has {rows}")
-    if width is not None and (arr.ndim != 2 or arr.shape[1] != width):
-        raise TrajectoryFileError(f"/{name} has shape {arr.shape}, expected (rows, {width})")
-    return arr
-
-
-def _optional(f: Any, name: str, rows: int | None, width: int | None = None) -> np.ndarray | None:
-    return _read(f, name, rows, width) if name in f else None
-
-
 def load_view_data(path: str | Path) -> ViewData:
     """Read a trajectory file for the 3D view.
 
@@ -81,25 +64,14 @@ def load_view_data(path: str | Path) -> ViewData:
         TrajectoryFileError: (exit 2) not an hwpg trajectory, newer format, truncated,
             corrupt, or datasets with the wrong shapes.
     """
-    path = Path(path)
-    with open_trajectory(path) as f:
-        try:
-            return _load(f, path)
-        except TrajectoryFileError as exc:
-            msg = str(exc)
-            raise TrajectoryFileError(msg if msg.startswith(str(path)) else f"{path}: {msg}") from exc
-        except HwpgError:
-            raise
-        except (OSError, KeyError, ValueError, TypeError, RuntimeError, IndexError) as exc:
-            first = str(exc).splitlines()[0][:160] if str(exc) else type(exc).__name__
-            raise TrajectoryFileError(f"{path}: corrupt HDF5 file ({first})") from exc
+    return load_trajectory(path, _load)
 
 
 def _footsteps(f: Any) -> tuple[np.ndarray, tuple[float, float, float, float]]:
-    pos = _read(f, "footsteps/position", None, 3)
+    pos = read(f, "footsteps/position", None, 3)
     m = pos.shape[0]
-    yaw = _read(f, "footsteps/yaw", m) if "footsteps/yaw" in f else np.zeros(m)
-    side = _read(f, "footsteps/side", m) if "footsteps/side" in f else np.zeros(m)
+    yaw = read(f, "footsteps/yaw", m) if "footsteps/yaw" in f else np.zeros(m)
+    side = read(f, "footsteps/side", m) if "footsteps/side" in f else np.zeros(m)
     keys = ("sole_xmin", "sole_xmax", "sole_ymin", "sole_ymax")
     attrs = f["footsteps"].attrs
     sole = tuple(float(attrs[k]) for k in keys) if all(k in attrs for k in keys) else (-0.1, 0.1, -0.06, 0.06)
@@ -107,33 +79,33 @@ def _footsteps(f: Any) -> tuple[np.ndarray, tuple[float, float, float, float]]:
 
 
 def _load(f: Any, path: Path) -> ViewData:
-    time = _read(f, "time", None)
+    time = read(f, "time", None)
     if time.ndim != 1 or time.shape[0] < 1:
         raise TrajectoryFileError("/time is not a non-empty vector")
     n = time.shape[0]
     footsteps, sole = _footsteps(f)
     q = None
     if "joints/q" in f:
-        q = _read(f, "joints/q", n)
+        q = read(f, "joints/q", n)
         if q.ndim != 2 or q.shape[1] < 7:
             raise TrajectoryFileError(f"/joints/q has shape {q.shape}, expected (N, 7 + joints)")
     return ViewData(
         path=path,
-        script_name=_text(f.attrs.get("script_name", path.name)),
-        robot=_text(f.attrs.get("robot", "?")),
-        robot_file=_text(f.attrs.get("robot_file", "")),
+        script_name=text(f.attrs.get("script_name", path.name)),
+        robot=text(f.attrs.get("robot", "?")),
+        robot_file=text(f.attrs.get("robot_file", "")),
         time=time,
-        com=_read(f, "com/position", n, 3),
-        zmp_ref=_read(f, "zmp/reference", n, 2),
-        feet={s: _read(f, f"feet/{s}/position", n, 3) for s in SIDES},
+        com=read(f, "com/position", n, 3),
+        zmp_ref=read(f, "zmp/reference", n, 2),
+        feet={s: read(f, f"feet/{s}/position", n, 3) for s in SIDES},
         feet_orientation={s: _orientation(f, s, n) for s in SIDES},
-        contact={s: _read(f, f"feet/{s}/contact", n, dtype=bool) if f"feet/{s}/contact" in f
+        contact={s: read(f, f"feet/{s}/contact", n, dtype=bool) if f"feet/{s}/contact" in f
                  else np.ones(n, bool) for s in SIDES},
         footsteps=footsteps,
         sole=sole,
         q=q,
-        com_mb=_optional(f, "com/multibody", n, 3),
-        zmp_mb=_optional(f, "zmp/multibody", n, 2),
+        com_mb=optional(f, "com/multibody", n, 3),
+        zmp_mb=optional(f, "zmp/multibody", n, 2),
         obstacles=_obstacles(f),
         simulation=_simulation(f, n),
     )
@@ -142,15 +114,15 @@ def _load(f: Any, path: Path) -> ViewData:
 def _orientation(f: Any, side: str, n: int) -> np.ndarray:
     name = f"feet/{side}/orientation"
     if name in f:
-        return _read(f, name, n, 4)
-    yaw = _read(f, f"feet/{side}/yaw", n) if f"feet/{side}/yaw" in f else np.zeros(n)
+        return read(f, name, n, 4)
+    yaw = read(f, f"feet/{side}/yaw", n) if f"feet/{side}/yaw" in f else np.zeros(n)
     return np.column_stack([np.zeros(n), np.zeros(n), np.sin(yaw / 2), np.cos(yaw / 2)])
 
 
 def _obstacles(f: Any) -> np.ndarray | None:
     if "obstacles/corners" not in f:
         return None
-    corners = _read(f, "obstacles/corners", None)
+    corners = read(f, "obstacles/corners", None)
     if corners.ndim != 3 or corners.shape[1:] != (8, 3):
         raise TrajectoryFileError(f"/obstacles/corners has shape {corners.shape}, expected (K, 8, 3)")
     return corners
@@ -160,14 +132,14 @@ def _simulation(f: Any, n: int) -> SimulationTrace | None:
     if "simulation/base_position" not in f:
         return None
     g = "simulation/"
-    simulated = (_read(f, g + "simulated", n, dtype=bool) if g + "simulated" in f
+    simulated = (read(f, g + "simulated", n, dtype=bool) if g + "simulated" in f
                  else np.ones(n, bool))
-    joints = _optional(f, g + "joint_positions", n)
+    joints = optional(f, g + "joint_positions", n)
     return SimulationTrace(
-        base_position=_read(f, g + "base_position", n, 3),
-        base_orientation=_optional(f, g + "base_orientation", n, 4),
-        com=_optional(f, g + "com", n, 3),
+        base_position=read(f, g + "base_position", n, 3),
+        base_orientation=optional(f, g + "base_orientation", n, 4),
+        com=optional(f, g + "com", n, 3),
         joint_positions=joints if joints is not None and joints.ndim == 2 else None,
         simulated=simulated,
-        verdict=_text(f["simulation"].attrs.get("verdict", "?")),
+        verdict=text(f["simulation"].attrs.get("verdict", "?")),
     )
