@@ -104,7 +104,7 @@ def test_without_o_each_file_gets_its_group_in_place(inputs, tmp_path):
 @pytest.mark.parametrize("args, message", [
     (("--gui",), "--gui, --frames and --gif replay one file"),
     (("--gif", "x.gif"), "--gui, --frames and --gif replay one file"),
-    (("-o", "nowhere/"), "no such folder"),
+    (("-o", "README.md"), "exists and is not a folder"),  # several files: -o is a folder
     (("--summary", "s.txt"), "expected a .json or .csv"),
     (("--fail-fast", "--keep-going"), "exclude each other"),
 ])
@@ -113,6 +113,14 @@ def test_bad_batch_options_exit_2_before_any_replay(inputs, args, message):
     r = run_hwpg("simulate", src / "stand.h5", src / "push.h5", *args)
     assert r.returncode == 2 and message in r.stderr, r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
+
+
+def test_o_names_a_folder_that_is_created_for_several_files(inputs, tmp_path):
+    _, src = inputs
+    out = tmp_path / "new" / "sims"
+    r = run_hwpg("simulate", src / "stand.h5", src / "pm.h5", "-o", out, "-q")
+    assert r.returncode == 2, r.stderr  # pm.h5: a point-mass plan
+    assert sorted(p.name for p in out.iterdir()) == ["stand.h5"]
 
 
 def test_an_empty_folder_and_twice_the_same_file_are_bad_input(inputs, tmp_path):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -66,8 +67,9 @@ def simulate(trajectories: tuple[Path, ...], output: Path | None, gui: bool, fra
     from hwpg_cli.io.output_folders import prepare_output_dir, prepare_output_file
     from hwpg_cli.simulate.run import Pictures, simulate_file
 
-    if output is not None:
-        prepare_output_file(output)
+    several = len(trajectories) > 1 or any(t.is_dir() for t in trajectories)
+    if output is not None:  # several files: -o is their folder (created), as in hwpg plan
+        (prepare_output_dir if several or str(output).endswith(os.sep) else prepare_output_file)(output)
     if gif is not None:
         prepare_output_file(gif, "--gif")
     if frames_dir is not None:
@@ -80,7 +82,7 @@ def simulate(trajectories: tuple[Path, ...], output: Path | None, gui: bool, fra
                             solver_iterations=solver_iterations, feet=feet, gui=gui, robot_may_set=defaults)
     pictures = Pictures(frames_dir=frames_dir, gif=gif, every=every, size=parse_size(size))
     check_batch_options(fail_fast, keep_going, summary_path)
-    single = len(trajectories) == 1 and not trajectories[0].is_dir()
+    single = not several
     if single and summary_path is None and scheduler is None:
         simulate_file(trajectories[0], output, options, pictures, quiet=quiet, echo=click.echo)
         return
