@@ -377,6 +377,10 @@ def test_read_only_folder_is_bad_input_for_a_user(short_plan):
         ro.mkdir(mode=0o555)
         os.chmod(ro, 0o555)
         env = dict(os.environ, HOME=str(base))
+        user = ["setpriv", "--reuid=65534", "--regid=65534", "--clear-groups", sys.executable]
+        probe = subprocess.run([*user, "-c", "import click, h5py"], cwd=base, capture_output=True, text=True,
+                               timeout=60, env=dict(env, PYTHONPATH=str(ROOT)), check=False)
+        assert probe.returncode == 0, f"uid 65534 cannot run {sys.executable} (make its venv readable): {probe.stderr}"
         for args in (["export", plan, "-o", ro / "seq"], ["export", plan, "-f", "csv", "-o", ro / "csv"],
                      ["plan", base / "s.txt", "-o", ro / "x.h5", "--no-validate"],
                      ["validate", plan]):  # (base itself is root's: not writable for the user)
