@@ -35,6 +35,11 @@ def shell_lines(doc: Path) -> list[str]:
     return [line.strip() for block in blocks for line in block.splitlines() if line.strip()]
 
 
+def runnable_lines(doc: Path) -> list[str]:
+    """The shell lines this test runs: all but the installing ones, left to ``.ci/run``."""
+    return [ln for ln in shell_lines(doc) if not ln.startswith(INSTALLING)]
+
+
 def test_docs_have_shell_lines_and_walk_txt_exists():
     assert sum(len(shell_lines(d)) for d in DOCS) > 30
     assert (ROOT / "examples" / "walk.txt").is_file()
@@ -45,12 +50,14 @@ def walk_h5(planned):
     return planned("commands/talos-listing1.txt")
 
 
+# only the documents with a line to run: a document without one is not a test that passes
+RUNNABLE = [d for d in DOCS if runnable_lines(d)]
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("doc", DOCS, ids=[d.name for d in DOCS])
+@pytest.mark.parametrize("doc", RUNNABLE, ids=[d.name for d in RUNNABLE])
 def test_every_shell_line_runs_as_written(doc, walk_h5, tmp_path):
-    lines = [ln for ln in shell_lines(doc) if not ln.startswith(INSTALLING)]
-    if not lines:
-        pytest.skip(f"{doc.name} has no shell line to run here")
+    lines = runnable_lines(doc)
     shutil.copytree(ROOT / "commands", tmp_path / "commands")
     shutil.copy(ROOT / "examples" / "walk.txt", tmp_path / "walk.txt")
     shutil.copy(walk_h5, tmp_path / "walk.h5")
