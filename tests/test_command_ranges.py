@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import pytest
 
+from hwpg_cli.com.pbw.commands import CONSTRAINT_KEYS, PARAMETER_KEYS
 from hwpg_cli.errors import ScriptError
 from hwpg_cli.language.parser import parse_text
 from hwpg_cli.language.registry import REGISTRY, Arg, CommandSpec
@@ -93,7 +94,7 @@ def test_every_documented_word_and_no_other(spec, index):
 @pytest.mark.parametrize("key, inside, outside", [
     ("XY", ["0 0", "0.07 0.05"], ["-1e-6 0", "0 -1e-6"]),
     ("T", ["1e-6", "0.01"], ["0", "-0.01"]),
-    ("N", ["1", "2000"], ["0", "1.5"]),
+    ("N", ["1", "2000"], ["0", "1.5", "2001"]),  # 2000: MAX_N, in the help
 ])
 def test_pbw_constraint_keywords(key, inside, outside):
     for value in inside:
@@ -101,6 +102,29 @@ def test_pbw_constraint_keywords(key, inside, outside):
     for value in outside:
         with pytest.raises(ScriptError, match=f":setpbwconstraint {key}"):
             parse_text(f":setpbwconstraint {key} {value}\n", "t.txt")
+
+
+PBW_KEYS = [(cmd, key, j) for cmd, keys in (("setpbwconstraint", CONSTRAINT_KEYS), ("setpbwparameters", PARAMETER_KEYS))
+            for key, schema in keys.items() for j, a in enumerate(schema) if a.kind is not str]
+
+
+@pytest.mark.parametrize("cmd, key, j", PBW_KEYS, ids=[f"{c}-{k}-{j}" for c, k, j in PBW_KEYS])
+def test_pbw_keyword_range_edges(cmd, key, j):
+    """Each numeric value of a PBW keyword, on and just beyond the edges of its schema (what the errors say)."""
+    schema = (CONSTRAINT_KEYS if cmd == "setpbwconstraint" else PARAMETER_KEYS)[key]
+    arg = schema[j]
+    inside, outside = _edges(arg)
+    fine = ["1" if a.kind is int else "0.01" for a in schema]
+    for value, ok in [(v, True) for v in inside] + [(v, False) for v in outside]:
+        words = [*fine[:j], value, *fine[j + 1:]]
+        line = f":{cmd} {key} {' '.join(words)}\n"
+        if ok:
+            parse_text(line, "t.txt")
+            continue
+        with pytest.raises(ScriptError) as err:
+            parse_text(line, "t.txt")
+        assert f":{cmd} {key}: " in str(err.value) and (arg.expected() in str(err.value)
+                                                         or "is not an integer" in str(err.value)), str(err.value)
 
 
 def test_pbw_weights_are_non_negative():

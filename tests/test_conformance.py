@@ -16,7 +16,8 @@ import numpy as np
 import pytest
 from conftest import DATA
 
-from hwpg_cli.com.preview import CartTable, preview_gains
+from hwpg_cli.com.cart_table import CartTable
+from hwpg_cli.com.preview import preview_gains
 
 
 @pytest.fixture(scope="module")

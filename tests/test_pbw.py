@@ -16,10 +16,11 @@ import pytest
 from conftest import ROOT, run_hwpg
 
 from hwpg_cli.com.base import COM_GENERATORS
+from hwpg_cli.com.cart_table import discrete, integrate_jerk
+from hwpg_cli.com.pbw.commands import read_settings
 from hwpg_cli.com.pbw.constraints import Phase, convex_hull, make_polygon, shrunk_sole, sole_corners, support_polygons
-from hwpg_cli.com.pbw.formulation import cart_table, prediction, z_form
+from hwpg_cli.com.pbw.formulation import prediction, z_form
 from hwpg_cli.com.pbw.solvers import BACKENDS
-from hwpg_cli.com.pbw.strategy import integrate_jerk, read_settings
 from hwpg_cli.core import stages
 from hwpg_cli.errors import PlanRejected, ScriptError
 from hwpg_cli.language.parser import parse_override, parse_text
@@ -299,7 +300,8 @@ def test_T_not_a_multiple_of_the_period_is_located(tmp_path):
     (":setpbwconstraint XY 0.07 -0.1", 27, ":setpbwconstraint XY: -0.1 is out of range"),
     (":setpbwconstraint T 0.01 N 1.5", 28, ":setpbwconstraint N: '1.5' is not an integer"),
     (":setpbwparameters FORMULATION eq21", 31, "unknown value 'eq21' (expected one of eq18, eq19, eq20)"),
-    (":setpbwparameters SOLVER gurobi", 26, "unknown solver 'gurobi'"),
+    (":setpbwparameters SOLVER gurobi", 26, "SOLVER: unknown value 'gurobi' (expected one of auto, "),
+    (":setpbwconstraint N 2001", 21, ":setpbwconstraint N: 2001 is out of range (expected an integer in [1, 2000])"),
     (":setpbwparameters HORIZON sometimes", 27, "unknown value 'sometimes' (expected one of receding, whole)"),
 ])
 def test_command_errors_are_located(line, col, message):
@@ -347,7 +349,7 @@ def test_prediction_and_exact_integration():
     rng = np.random.default_rng(3)
     x0, U = rng.normal(size=(3, 1)), rng.normal(size=(N, 1))
     states = integrate_jerk(T, r, x0, U)[:, :, 0]  # (N r, 3)
-    A, B, C = cart_table(T, h)
+    A, B, C = discrete(T, h)
     x, ref = x0[:, 0].copy(), []
     for k in range(N * r):
         x = A @ x + B * U[k // r, 0]
@@ -360,6 +362,25 @@ def test_prediction_and_exact_integration():
     Z = p.Pzs @ x0[:, 0] + p.Pzu @ U[:, 0]
     np.testing.assert_allclose(zf.D @ (Z - p.Pzs @ x0[:, 0]), U[:, 0], atol=1e-9)
     np.testing.assert_allclose(zf.Mf @ Z + zf.Ef @ x0[:, 0], states @ C, atol=1e-12)
+
+
+def test_one_cart_table_model_is_the_jerk_polynomial():
+    """The one cart-table model (preview control's CartTable and the PBW matrices): a step of held jerk u is the
+    Taylor polynomial c + ċ t + c̈ t²/2 + u t³/6 (exact for a cubic), and the ZMP row is c − z_c/g c̈."""
+    from hwpg_cli.com.cart_table import CartTable
+
+    dt, zc, g = 0.01, 0.8, 9.81
+    x, u = np.array([0.02, -0.3, 1.7]), 4.0
+    A, B, C = discrete(dt, zc / g)
+    expected = [x[0] + x[1] * dt + x[2] * dt**2 / 2 + u * dt**3 / 6, x[1] + x[2] * dt + u * dt**2 / 2, x[2] + u * dt]
+    np.testing.assert_allclose(A @ x + B * u, expected, rtol=0, atol=1e-15)
+    assert C @ x == pytest.approx(x[0] - zc / g * x[2], abs=1e-15)
+    model = CartTable(dt, zc, g)
+    for mine, theirs in zip((model.A, model.B, model.C), (A, B, C)):
+        np.testing.assert_array_equal(mine, theirs)
+    p = prediction(dt, 1, 3, zc / g)  # the PBW horizon over one QP period is the same model
+    np.testing.assert_array_equal(p.A, A)
+    np.testing.assert_array_equal(p.B, B)
 
 
 def test_plan_imports_only_its_solver(tmp_path):

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hwpg_cli.com.preview import CartTable, preview_control, preview_gains
+from hwpg_cli.com.cart_table import CartTable
+from hwpg_cli.com.preview import preview_control, preview_gains
 
 MODEL = CartTable(0.005, 0.8, 9.81)
 NL = 320

@@ -7,7 +7,7 @@ from typing import Protocol
 
 import numpy as np
 
-from hwpg_cli.com.preview import CartTable
+from hwpg_cli.com.cart_table import CartTable
 from hwpg_cli.core.registry import NamedRegistry, Strategy
 from hwpg_cli.robot.robot_file import SoleSpec
 from hwpg_cli.steps.footsteps import StepPlan

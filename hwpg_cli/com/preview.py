@@ -21,36 +21,10 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
+from hwpg_cli.com.cart_table import CartTable
 from hwpg_cli.core.physics import GRAVITY
 
-
-@dataclass(frozen=True)
-class CartTable:
-    """Discrete cart-table model.
-
-    Attributes:
-        period: sampling period T [s].
-        com_height: z_c [m].
-        gravity: g [m/s²].
-    """
-
-    period: float
-    com_height: float
-    gravity: float = GRAVITY
-
-    @property
-    def A(self) -> np.ndarray:
-        T = self.period
-        return np.array([[1.0, T, T * T / 2], [0.0, 1.0, T], [0.0, 0.0, 1.0]])
-
-    @property
-    def B(self) -> np.ndarray:
-        T = self.period
-        return np.array([T**3 / 6, T * T / 2, T])
-
-    @property
-    def C(self) -> np.ndarray:
-        return np.array([1.0, 0.0, -self.com_height / self.gravity])
+__all__ = ["GRAVITY", "CartTable", "PreviewGains", "preview_control", "preview_gains", "rest_integral"]
 
 
 @dataclass(frozen=True, eq=False)  # eq=False: numpy fields, hashed by identity (cached per model)

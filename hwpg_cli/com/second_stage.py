@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from hwpg_cli.com.preview import CartTable, preview_control, preview_gains
+from hwpg_cli.com.cart_table import CartTable
+from hwpg_cli.com.preview import preview_control, preview_gains
 
 
 def second_stage_correction(model: CartTable, zmp_error: np.ndarray, preview_samples: int) -> np.ndarray:

@@ -44,13 +44,7 @@ import numpy as np
 import scipy.linalg
 import scipy.sparse as sp
 
-
-def cart_table(dt: float, h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """A, B, C of the cart-table model over a step dt with jerk held constant (h = z_c / g)."""
-    A = np.array([[1.0, dt, dt * dt / 2], [0.0, 1.0, dt], [0.0, 0.0, 1.0]])
-    B = np.array([dt**3 / 6, dt * dt / 2, dt])
-    C = np.array([1.0, 0.0, -h])
-    return A, B, C
+from hwpg_cli.com.cart_table import discrete, zmp_row
 
 
 @dataclass(frozen=True, eq=False)
@@ -97,11 +91,11 @@ class Prediction:
 def prediction(T: float, r: int, N: int, h: float) -> Prediction:
     """Build the prediction matrices (cached: they depend on T, r, N and z_c/g only)."""
     Tq = T * r
-    A, B, C = cart_table(Tq, h)
+    A, B, C = discrete(Tq, h)
     As = np.empty((r, 3, 3))
     Bs = np.empty((r, 3))
     for s in range(1, r + 1):
-        As[s - 1], Bs[s - 1], _ = cart_table(s * T, h)
+        As[s - 1], Bs[s - 1], _ = discrete(s * T, h)
     # Powers A^i (i = 0 … N) and impulse responses A^m B.
     Ap = np.empty((N + 1, 3, 3))
     Ap[0] = np.eye(3)
@@ -290,7 +284,7 @@ def whole_walk_qp(pred1: Prediction, criterion: Criterion, x0: np.ndarray, zref:
     nv = 8 * M
     iu = np.arange(M) * 8  # u^x index; u^y = iu + 1; x^x = iu + 2 … 4; x^y = iu + 5 … 7
     # Cost: ½ u² + α/2 ċ² + β/2 (C x − zref)², at the QP samples.
-    C = np.array([1.0, 0.0, -h])
+    C = zmp_row(h)
     Q = alpha * np.outer([0, 1, 0], [0, 1, 0]) + beta * np.outer(C, C)
     Pt = _Triplets()
     for ax in range(2):
@@ -334,7 +328,7 @@ def whole_walk_qp(pred1: Prediction, criterion: Criterion, x0: np.ndarray, zref:
 def _zmp_rows(pred1: Prediction, polygons, M: int, x0: np.ndarray, iu: np.ndarray,
               constrained: np.ndarray | None):
     r, h = pred1.r, pred1.h
-    C = np.array([1.0, 0.0, -h])
+    C = zmp_row(h)
     CAs = pred1.As.transpose(0, 2, 1) @ C  # (r, 3)
     CBs = pred1.Bs @ C  # (r,)
     n_samples = M * r
