@@ -128,6 +128,17 @@ def test_longer_double_support_passes_every_check(report50):
         assert report["zmp_support"].value == pytest.approx(_margin_scipy(f, k, f["zmp/multibody"][k]), abs=1e-9)
 
 
+def test_zmp_support_margin_of_every_sample_is_scipys(plan20):
+    """The vectorised margins (all support phases at once) against scipy's hull sample by
+    sample, every 7th sample and every sample where the ZMP is outside."""
+    with h5py.File(plan20, "r") as f:
+        m, zmp = f["validation/zmp_support"][()], f["zmp/multibody"][()]
+        outside = np.flatnonzero(m < 0)
+        assert outside.size > 0  # the plan fails the check: the outside branch is tested too
+        for k in sorted(set(range(0, m.shape[0], 7)) | set(outside.tolist())):
+            assert m[k] == pytest.approx(_margin_scipy(f, k, zmp[k]), abs=1e-12)
+
+
 def test_joint_on_its_limit_in_the_reference_pose_is_tolerated(report50):
     report, path = report50
     c = report["joint_limits"]

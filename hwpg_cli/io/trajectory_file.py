@@ -30,9 +30,25 @@ REQUIRED = (
 #: datasets a multibody plan has in addition
 REQUIRED_MULTIBODY = ("joints/q", "joints/v", "joints/a", "zmp/multibody")
 
-# gzip level 1: a third of the size of raw doubles at a fraction of level 4's cost (measured:
-# 17 ms against 28 ms for a 10 s Talos walk); shuffle makes these float series larger, not smaller.
-_COMPRESSION: dict[str, Any] = {"compression": "gzip", "compression_opts": 1}
+#: a chunk holds at most this many rows of one column
+CHUNK_ROWS = 32768
+
+
+def storage_options(values: np.ndarray) -> dict[str, Any]:
+    """The h5py storage of a dataset: gzip level 1 with the shuffle filter above 256 values,
+    in chunks of one column along the sample axis.
+
+    Measured on the 60 s Talos walk (15.5 MB of doubles): 94 ms and 2.3 MB, against 133 ms
+    and 4.5 MB for gzip alone in h5py's automatic chunks (which mix columns); a column of
+    one joint is smooth, so its bytes shuffled by significance compress well and fast.
+    Both filters are standard HDF5 (any reader decodes them).
+    """
+    if values.size <= 256:
+        return {}
+    opts: dict[str, Any] = {"compression": "gzip", "compression_opts": 1, "shuffle": True}
+    if values.shape[0] >= 1024:
+        opts["chunks"] = (min(values.shape[0], CHUNK_ROWS),) + (1,) * (values.ndim - 1)
+    return opts
 
 
 class Dataset:
@@ -73,8 +89,7 @@ def write_trajectory(path: Path, root_attrs: Mapping[str, Any], datasets: Mappin
             if name == "time":
                 continue
             values = ds.values
-            opts = _COMPRESSION if values.size > 256 else {}
-            h = f.create_dataset(name, data=values, **opts)
+            h = f.create_dataset(name, data=values, **storage_options(values))
             h.attrs["units"], h.attrs["frame"] = ds.units, ds.frame
             for k, v in ds.attrs.items():
                 h.attrs[k] = v

@@ -7,12 +7,10 @@ from pathlib import Path
 import numpy as np
 
 from hwpg_cli.io.columns import column_names
+from hwpg_cli.io.trajectory_file import storage_options
 from hwpg_cli.validation.context import Thresholds, inputs_from_file
 from hwpg_cli.validation.report import GROUP, ValidationReport
 from hwpg_cli.validation.runner import run_checks
-
-#: the compression of hwpg_cli.io.trajectory_file (gzip level 1 above 256 values)
-_COMPRESS_ABOVE = 256
 
 
 def write_validation(f, report: ValidationReport) -> None:
@@ -47,8 +45,7 @@ def write_validation(f, report: ValidationReport) -> None:
         else:
             if path in f:
                 del f[path]
-            opts = {"compression": "gzip", "compression_opts": 1} if values.size > _COMPRESS_ABOVE else {}
-            h = f.create_dataset(path, data=values, **opts)
+            h = f.create_dataset(path, data=values, **storage_options(values))
             if time is not None and values.ndim >= 1 and values.shape[0] == n:
                 h.dims[0].attach_scale(time)
         _set_attrs(h, attrs, keep=("DIMENSION_LIST",))
