@@ -158,10 +158,10 @@ def _labels(draw, data) -> list[str]:
 
 
 def test_step_over_plan_draws_the_obstacle_in_the_top_view_and_the_foot_heights(planned):
+    from hwpg_cli.geometry.polygons import convex_hull, signed_distance
     from hwpg_cli.plot.data import load_plot_data
     from hwpg_cli.plot.timeseries import draw_feet
     from hwpg_cli.plot.topview import draw_top_view
-    from hwpg_cli.validation.geometry import convex_hull, signed_distance
 
     data = load_plot_data(planned("commands/talos-listing2.txt"))
     assert data.obstacles is not None and data.obstacles.shape == (1, 8, 3)

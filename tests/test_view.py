@@ -17,9 +17,10 @@ import numpy as np
 import pytest
 from conftest import run_hwpg
 
+from hwpg_cli.geometry.polygons import convex_hull
 from hwpg_cli.view.data import load_view_data
 from hwpg_cli.view.meshes import cluster_vertices, sphere_mesh
-from hwpg_cli.view.support import convex_hull, support_phases
+from hwpg_cli.view.support import support_phases
 
 LISTING1 = "commands/talos-listing1.txt"
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from hwpg_cli.geometry.polygons import convex_hull, signed_distance
 from hwpg_cli.plot.style import COLORS, legend, rms, shade_support, support_phases, suptitle
-from hwpg_cli.validation.geometry import convex_hull, signed_distance
 
 MM = 1e3
 

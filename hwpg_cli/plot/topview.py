@@ -4,38 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from hwpg_cli.geometry.polygons import convex_hull, placed_rectangle
 from hwpg_cli.plot.style import COLORS, legend, suptitle
 
 
 def sole_corners(position: np.ndarray, yaw: float, sole: tuple[float, float, float, float]) -> np.ndarray:
     """The four corners (4, 2) of a sole rectangle placed at ``position`` with ``yaw`` [m]."""
-    xmin, xmax, ymin, ymax = sole
-    local = np.array([[xmin, ymin], [xmax, ymin], [xmax, ymax], [xmin, ymax]])
-    c, s = np.cos(yaw), np.sin(yaw)
-    R = np.array([[c, -s], [s, c]])
-    return local @ R.T + np.asarray(position)[:2]
-
-
-def convex_hull(points: np.ndarray) -> np.ndarray:
-    """Convex hull (counter-clockwise) of 2-D points, by Andrew's monotone chain."""
-    pts = sorted(map(tuple, np.asarray(points, float)))
-    if len(pts) <= 2:
-        return np.array(pts)
-
-    def cross(o, a, b):
-        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-
-    lower: list[tuple[float, ...]] = []
-    upper: list[tuple[float, ...]] = []
-    for p in pts:
-        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
-            lower.pop()
-        lower.append(p)
-    for p in reversed(pts):
-        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
-            upper.pop()
-        upper.append(p)
-    return np.array(lower[:-1] + upper[:-1])
+    return placed_rectangle(float(position[0]), float(position[1]), float(yaw), sole)
 
 
 def double_support_pairs(fs) -> list[tuple[int, int]]:

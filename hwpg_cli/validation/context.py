@@ -18,8 +18,9 @@ from typing import Any
 
 import numpy as np
 
+from hwpg_cli.geometry.polygons import rectangle_corners, world_corners
+from hwpg_cli.geometry.rotations import quat_to_matrix
 from hwpg_cli.robot.robot_file import SIDES
-from hwpg_cli.validation.geometry import quat_to_matrix, rectangle_corners, world_corners
 
 #: datasets the checks read when present (everything else in a file is ignored)
 INPUT_DATASETS = (

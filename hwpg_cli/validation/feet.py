@@ -12,10 +12,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from hwpg_cli.geometry.polygons import world_corners
 from hwpg_cli.robot.robot_file import SIDES
 from hwpg_cli.validation.base import register_check
 from hwpg_cli.validation.context import CheckContext, ModelUnavailable
-from hwpg_cli.validation.geometry import world_corners
 from hwpg_cli.validation.report import CheckResult
 
 SLIDE, SLIDE_TITLE = "stance_sliding", "stance foot still while in contact"

@@ -7,10 +7,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from hwpg_cli.dynamics.batched import chunks
+from hwpg_cli.geometry.polygons import convex_hull, signed_distance
 from hwpg_cli.robot.robot_file import SIDES
 from hwpg_cli.validation.base import register_check
 from hwpg_cli.validation.context import CheckContext
-from hwpg_cli.validation.geometry import convex_hull, signed_distance
 from hwpg_cli.validation.report import CheckResult
 
 NAME, TITLE = "zmp_support", "ZMP inside the support polygon"
@@ -102,7 +102,7 @@ class _Polygons:
         return cls(V, E, L, np.stack([E[..., 1] / L, -E[..., 0] / L], axis=-1))
 
     def distances(self, which: np.ndarray, points: np.ndarray) -> np.ndarray:
-        """:func:`~hwpg_cli.validation.geometry.signed_distance` of each point (n, 2) to its
+        """:func:`~hwpg_cli.geometry.polygons.signed_distance` of each point (n, 2) to its
         polygon ``which`` (n,), vectorised over the points, in chunks (> 0 inside)."""
         out = np.empty(points.shape[0])
         for c in chunks(points.shape[0], _CHUNK):

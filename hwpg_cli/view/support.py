@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hwpg_cli.geometry.polygons import convex_hull
 from hwpg_cli.view.data import SIDES, ViewData
 from hwpg_cli.view.scene import sole_corners
 
@@ -22,29 +23,6 @@ class SupportPhase:
     t_start: float
     t_end: float
     polygon: tuple[tuple[float, float], ...]
-
-
-def _turn(o: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
-    """z of (a - o) x (b - o): > 0 for a left turn."""
-    return float((a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]))
-
-
-def convex_hull(points: np.ndarray) -> np.ndarray:
-    """Counter-clockwise convex hull of 2D points (Andrew's monotone chain), collinear points dropped."""
-    pts = np.unique(np.round(np.asarray(points, float), 12), axis=0)
-    if pts.shape[0] < 3:
-        return pts
-
-    def half(seq: np.ndarray) -> list[np.ndarray]:
-        chain: list[np.ndarray] = []
-        for p in seq:
-            while len(chain) >= 2 and _turn(chain[-2], chain[-1], p) <= 0:
-                chain.pop()
-            chain.append(p)
-        return chain
-
-    lower, upper = half(pts), half(pts[::-1])
-    return np.array(lower[:-1] + upper[:-1])
 
 
 def support_phases(data: ViewData) -> list[SupportPhase]:

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hwpg_cli.errors import PlanRejected
+from hwpg_cli.geometry.polygons import convex_hull
 from hwpg_cli.robot.robot_file import SoleSpec
 from hwpg_cli.steps.footsteps import Pose2D, StepPlan, side_name
 from hwpg_cli.steps.timeline import Timeline
@@ -188,29 +189,6 @@ def sole_corners(pose: Pose2D, rect: tuple[float, float, float, float]) -> np.nd
     c, s = math.cos(pose.yaw), math.sin(pose.yaw)
     R = np.array([[c, -s], [s, c]])
     return local @ R.T + np.array([pose.x, pose.y])
-
-
-def convex_hull(points: np.ndarray) -> np.ndarray:
-    """Counter-clockwise convex hull (Andrew's monotone chain), collinear points dropped."""
-    pts = sorted(map(tuple, np.round(points, 15)))
-    pts = list(dict.fromkeys(pts))
-    if len(pts) <= 2:
-        return np.array(pts)
-
-    def cross(o, a, b):
-        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-
-    lower: list = []
-    for p in pts:
-        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 1e-15:
-            lower.pop()
-        lower.append(p)
-    upper: list = []
-    for p in reversed(pts):
-        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 1e-15:
-            upper.pop()
-        upper.append(p)
-    return np.array(lower[:-1] + upper[:-1])
 
 
 def make_polygon(vertices: np.ndarray, phase: Phase) -> Polygon:

@@ -1,0 +1,92 @@
+"""Convex polygons in the ground plane: the one convex hull, signed distances, sole rectangles.
+
+Every support polygon of hwpg (the QP's constraints, the validation's ZMP check, the top-view
+figure, the 3-D page) is the hull of this module, with its one tolerance.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+#: decimals a hull's input points are rounded to: points closer than 1e-15 m are one vertex
+HULL_DECIMALS = 15
+#: [m²] a turn whose cross product is at most this is no turn (the middle point is dropped)
+HULL_TOLERANCE = 1e-15
+
+
+def convex_hull(points: np.ndarray) -> np.ndarray:
+    """(m, 2) counter-clockwise convex hull [m] of (k, 2) points [m], collinear points dropped.
+
+    Andrew's monotone chain on the points rounded to :data:`HULL_DECIMALS` (duplicates merged);
+    a turn within :data:`HULL_TOLERANCE` counts as straight. All points on one line give the
+    segment's two ends, one point gives itself, none gives an empty (0, 2) array.
+    """
+    # a handful of points: plain float tuples are several times faster than numpy rows here
+    pts = list(dict.fromkeys(sorted(map(tuple, np.round(np.asarray(points, dtype=float).reshape(-1, 2),
+                                                         HULL_DECIMALS)))))
+    if len(pts) <= 2:
+        return np.array(pts, dtype=float).reshape(-1, 2)
+    lower = _chain(pts)
+    upper = _chain(pts[::-1])
+    return np.array(lower[:-1] + upper[:-1])
+
+
+def _chain(pts: list[tuple[float, ...]]) -> list[tuple[float, ...]]:
+    """One half of the monotone chain: the points of ``pts`` that make only left turns."""
+    out: list[tuple[float, ...]] = []
+    for p in pts:
+        while len(out) >= 2 and _cross(out[-2], out[-1], p) <= HULL_TOLERANCE:
+            out.pop()
+        out.append(p)
+    return out
+
+
+def _cross(o: tuple[float, ...], a: tuple[float, ...], b: tuple[float, ...]) -> float:
+    """z of (a - o) × (b - o) [m²]: > 0 for a left turn."""
+    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+
+def signed_distance(polygon: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """(n,) signed distance [m] of (n, 2) points [m] to a convex polygon: > 0 inside, < 0 outside.
+
+    Inside, the distance to the nearest edge line; outside, the Euclidean distance to
+    the polygon (to an edge or a corner), negated. ``polygon`` is counter-clockwise
+    (:func:`convex_hull`); a degenerate one (segment, point) has no inside.
+    """
+    V = np.asarray(polygon, dtype=float)
+    P = np.asarray(points, dtype=float)
+    if V.shape[0] == 1:
+        return -np.linalg.norm(P - V[0], axis=1)
+    W = np.roll(V, -1, axis=0)
+    E = W - V  # (m, 2) edges
+    L = np.linalg.norm(E, axis=1)
+    D = P[:, None, :] - V[None, :, :]  # (n, m, 2)
+    # point-segment distances
+    t = np.clip(np.einsum("nmk,mk->nm", D, E) / (L * L), 0.0, 1.0)
+    seg = np.linalg.norm(D - t[..., None] * E[None], axis=2).min(axis=1)
+    if V.shape[0] == 2:
+        return -seg
+    normal = np.column_stack([E[:, 1], -E[:, 0]]) / L[:, None]  # outward for counter-clockwise
+    s = np.einsum("nmk,mk->nm", D, normal).max(axis=1)  # <= 0 inside
+    return np.where(s <= 0.0, -s, -seg)
+
+
+def rectangle_corners(xmin: float, xmax: float, ymin: float, ymax: float) -> np.ndarray:
+    """(4, 3) corners of the sole rectangle in the sole frame, counter-clockwise, z = 0 [m]."""
+    return np.array([[xmin, ymin, 0.0], [xmax, ymin, 0.0], [xmax, ymax, 0.0], [xmin, ymax, 0.0]])
+
+
+def world_corners(position: np.ndarray, rotation: np.ndarray, corners: np.ndarray) -> np.ndarray:
+    """(N, 4, 3) corners placed by (N, 3) positions [m] and (N, 3, 3) rotations."""
+    return position[:, None, :] + np.einsum("nij,cj->nci", rotation, corners)
+
+
+def placed_rectangle(x: float, y: float, yaw: float, rect: tuple[float, float, float, float]) -> np.ndarray:
+    """(4, 2) corners [m] of ``rect`` (xmin, xmax, ymin, ymax in its own frame) turned by ``yaw``
+    [rad] and moved to (x, y) [m], counter-clockwise."""
+    x0, x1, y0, y1 = rect
+    local = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
+    c, s = math.cos(yaw), math.sin(yaw)
+    return local @ np.array([[c, -s], [s, c]]).T + np.array([x, y])

@@ -1,0 +1,99 @@
+"""Rotations, all through scipy's ``Rotation``: quaternions (x, y, z, w), matrices, roll-pitch-yaw.
+
+Roll-pitch-yaw is URDF's (and hrpsys's) convention: R = Rz(yaw)·Ry(pitch)·Rx(roll). Every
+function takes a stack of any leading shape (…, 4), (…, 3, 3) or (…, 3) and returns the same
+leading shape. scipy.spatial is imported on the first call only: it costs about 0.1 s and most
+commands (``--help``, reading files) never rotate anything.
+"""
+
+from __future__ import annotations
+
+import warnings
+from typing import TYPE_CHECKING
+
+import numpy as np
+import numpy.typing as npt
+
+if TYPE_CHECKING:
+    from scipy.spatial.transform import Rotation
+
+#: the extrinsic axes of roll-pitch-yaw for scipy: x first, then y, then z (fixed axes)
+RPY = "xyz"
+
+
+def _rotations(kind: str, values: npt.ArrayLike, width: tuple[int, ...]) -> tuple[Rotation, tuple[int, ...]]:
+    """scipy rotations of a stack of ``kind`` ("quat", "matrix", "rpy") and the stack's leading shape."""
+    from scipy.spatial.transform import Rotation
+
+    a = np.asarray(values, dtype=float)
+    lead = a.shape[: a.ndim - len(width)]
+    flat = a.reshape((-1,) + width)
+    if kind == "quat":
+        return Rotation.from_quat(flat), lead
+    if kind == "matrix":
+        return Rotation.from_matrix(flat), lead
+    return Rotation.from_euler(RPY, flat), lead
+
+
+def quat_to_matrix(quat: npt.ArrayLike) -> np.ndarray:
+    """(…, 3, 3) rotation matrices of (…, 4) quaternions x, y, z, w (normalised first)."""
+    r, lead = _rotations("quat", quat, (4,))
+    return r.as_matrix().reshape(lead + (3, 3))
+
+
+def matrix_to_quat(matrix: npt.ArrayLike) -> np.ndarray:
+    """(…, 4) quaternions x, y, z, w with w >= 0 of (…, 3, 3) rotation matrices."""
+    r, lead = _rotations("matrix", matrix, (3, 3))
+    return r.as_quat(canonical=True).reshape(lead + (4,))
+
+
+def rpy_to_matrix(rpy: npt.ArrayLike) -> np.ndarray:
+    """(…, 3, 3) rotation matrices of (…, 3) roll, pitch, yaw [rad]."""
+    r, lead = _rotations("rpy", rpy, (3,))
+    return r.as_matrix().reshape(lead + (3, 3))
+
+
+def rpy_to_quat(rpy: npt.ArrayLike) -> np.ndarray:
+    """(…, 4) quaternions x, y, z, w of (…, 3) roll, pitch, yaw [rad]: q_z(yaw)·q_y(pitch)·q_x(roll).
+
+    The sign is the product's (w < 0 for |yaw| > π), as a continuous yaw gives continuous quaternions.
+    """
+    r, lead = _rotations("rpy", rpy, (3,))
+    return r.as_quat().reshape(lead + (4,))
+
+
+def matrix_to_rpy(matrix: npt.ArrayLike) -> np.ndarray:
+    """(…, 3) roll, pitch, yaw [rad] of (…, 3, 3) rotation matrices, pitch in [-π/2, π/2].
+
+    At pitch ±π/2 (gimbal lock) only roll ∓ yaw is defined: the yaw is 0 and the roll holds it.
+    """
+    r, lead = _rotations("matrix", matrix, (3, 3))
+    return _euler(r).reshape(lead + (3,))
+
+
+def quat_to_rpy(quat: npt.ArrayLike) -> np.ndarray:
+    """(…, 3) roll, pitch, yaw [rad] of (…, 4) quaternions x, y, z, w (as :func:`matrix_to_rpy`)."""
+    r, lead = _rotations("quat", quat, (4,))
+    return _euler(r).reshape(lead + (3,))
+
+
+def _euler(r: Rotation) -> np.ndarray:
+    with warnings.catch_warnings():  # gimbal lock: scipy says so and still returns a valid triple
+        warnings.simplefilter("ignore", UserWarning)
+        return r.as_euler(RPY)
+
+
+def yaw_pitch_to_quat(yaw: npt.ArrayLike, pitch: npt.ArrayLike) -> np.ndarray:
+    """(N, 4) quaternions x, y, z, w of R = Rz(yaw)·Ry(pitch) for (N,) angles [rad]."""
+    zeros = np.zeros_like(np.asarray(yaw, dtype=float))
+    return rpy_to_quat(np.stack(np.broadcast_arrays(zeros, pitch, yaw), axis=-1))
+
+
+def yaw_to_quat(yaw: npt.ArrayLike) -> np.ndarray:
+    """(N, 4) quaternions x, y, z, w of turns by (N,) yaw angles [rad] about z."""
+    return yaw_pitch_to_quat(yaw, np.zeros_like(np.asarray(yaw, dtype=float)))
+
+
+def rotate(quat: npt.ArrayLike, vectors: npt.ArrayLike) -> np.ndarray:
+    """(…, 3) ``vectors`` rotated by the quaternions x, y, z, w ``quat`` (…, 4), broadcast together."""
+    return np.einsum("...ij,...j->...i", quat_to_matrix(quat), np.asarray(vectors, dtype=float))
