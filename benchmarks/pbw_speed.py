@@ -52,7 +52,6 @@ SLOW = {("whole", "proxsuite")}  # 250 s for one solve: only with --all
 
 def child(horizon: str, solver: str, repeat: int, robot: str) -> dict:
     sys.path.insert(0, str(ROOT))
-    import numpy as np
 
     from hwpg_cli.core import stages
     from hwpg_cli.language.parser import parse_override, parse_text
@@ -62,27 +61,19 @@ def child(horizon: str, solver: str, repeat: int, robot: str) -> dict:
 
     load_plugins()
     state = parse_text(SCRIPT.read_text(), SCRIPT.name)
-    generic = solver == "daqp-cold"
-    parse_override(f"setpbwparameters=HORIZON,{horizon},SOLVER,{'quadprog' if generic else solver}", 1, state)
+    if solver == "daqp-cold":  # daqp on the generic horizon QP, through qpsolvers like the other generic ones
+        from hwpg_cli.com.pbw.backends import Backend, register_backend
+        from hwpg_cli.com.pbw.horizon_qp import generic_receding
+        from hwpg_cli.com.pbw.walk import PRIMAL_TOL
+
+        register_backend(Backend("daqp-cold", "receding", ("daqp", "qpsolvers"), "",
+                                 generic_receding("daqp-cold", "daqp", primal_tol=PRIMAL_TOL)))
+    parse_override(f"setpbwparameters=HORIZON,{horizon},SOLVER,{solver}", 1, state)
     spec = load_robot_spec(robot)
     pg = PatternGenerator(spec, state)
     ctx = pg.ctx
     steps = stages.footsteps(ctx, pg.algorithm)
     refs = stages.references(steps, pg.algorithm)
-    import hwpg_cli.com.pbw.solvers as S
-
-    if generic:
-        def daqp_one(_state, H, f, G, hi, Aeq, beq):
-            import daqp
-
-            A = np.vstack((G, Aeq))
-            bu = np.concatenate((hi, beq))
-            bl = np.concatenate((np.full(hi.size, -1e30), beq))
-            sense = np.concatenate((np.zeros(hi.size, np.int32), np.full(beq.size, 5, np.int32)))
-            z, _, flag, info = daqp.solve(H, f, A, bu, bl, sense, primal_tol=S.PRIMAL_TOL)
-            return (z if flag >= 0 else None), info["iterations"]
-        S.BACKENDS[("receding", "quadprog")] = S.Backend("daqp-cold", "receding", "daqp", "",
-                                                        S._generic_receding("daqp", daqp_one))
     times, out = [], None
     t_import = 0.0
     t0 = time.perf_counter()
@@ -94,15 +85,15 @@ def child(horizon: str, solver: str, repeat: int, robot: str) -> dict:
             s1 = stages.stage1(steps, pg.algorithm, refs)
         except Exception as exc:  # a solver that fails is a result too
             return {"error": str(exc).splitlines()[0][:160]}
-        gen, com = s1.com_generator, s1.com
+        com = s1.com
         times.append(time.perf_counter() - t0)
         out = com
         if times[0] > 2.0:  # a slow solver: its cold time says enough
             break
-    st = gen.stats
+    st = out.stats
     margin = out.extra["pbw/margin"][0]
     return {"cold": times[0] + t_import, "import": t_import, "warm": min(times[1:]) if len(times) > 1 else times[0],
-            "qps": st.qps, "coupled": st.coupled, "iterations": st.iterations,
+            "qps": st.qps, "coupled": st.coupled, "iterations": st.iterations, "fallback": st.fallback_from,
             "outside": float(max(0.0, -margin.min())), "com": out.position[:, :2].tolist()}
 
 
@@ -151,8 +142,9 @@ def main() -> None:
         com = np.array(d["com"])
         ref.setdefault(horizon, com)
         dcom = float(np.abs(com - ref[horizon]).max()) * 1e3
+        its = "—" if d["iterations"] is None else f"{d['iterations'] / d['qps']:.2f}"  # qpsolvers: not reported
         print(f"| {label:<34} | {horizon:<8} | {d['cold'] * 1e3:9.1f} | {d['warm'] * 1e3:9.1f} | {d['qps']:5d} | "
-              f"{d['warm'] / d['qps'] * 1e6:11.1f} | {d['iterations'] / d['qps']:5.2f} | {d['coupled']:7d} | "
+              f"{d['warm'] / d['qps'] * 1e6:11.1f} | {its:>5} | {d['coupled']:7d} | "
               f"{d['outside']:11.1e} | {dcom:9.3f} |", flush=True)
 
 

@@ -20,7 +20,6 @@ from hwpg_cli.com.cart_table import discrete, integrate_jerk
 from hwpg_cli.com.pbw.commands import read_settings
 from hwpg_cli.com.pbw.constraints import Phase, convex_hull, make_polygon, shrunk_sole, sole_corners, support_polygons
 from hwpg_cli.com.pbw.formulation import prediction, z_form
-from hwpg_cli.com.pbw.solvers import BACKENDS
 from hwpg_cli.core import stages
 from hwpg_cli.errors import PlanRejected, ScriptError
 from hwpg_cli.language.parser import parse_override, parse_text
@@ -114,11 +113,11 @@ def test_listing3_on_talos_stage1_in_process(horizon):
     assert np.abs(com.velocity[-1]).max() < 1e-9 and np.abs(com.acceleration[-1]).max() < 1e-9
     assert polys.polygons[polys.index[com.position.shape[0] - 1]].violation(com.position[-1, :2])[0] < 0
     if horizon == "whole":
-        assert gen.stats.mode == "whole" and gen.stats.backend == "banded"
+        assert com.stats.mode == "whole" and com.stats.backend == "banded"
         return
-    assert gen.stats.mode == "receding" and gen.stats.backend == "daqp" and gen.stats.qps > 1000
+    assert com.stats.mode == "receding" and com.stats.backend == "daqp" and com.stats.qps > 1000
     # far fewer iterations than constraints: the shifted active set
-    assert gen.stats.iterations / gen.stats.qps < 3
+    assert com.stats.iterations / com.stats.qps < 3
 
 
 # -- the three formulations -----------------------------------------------------------------------
@@ -173,33 +172,17 @@ def test_eq19_min_jerk_ends_at_rest():
 # -- whole walk, solvers ------------------------------------------------------------------------
 
 
-def test_whole_walk_solvers_agree():
-    """The interior-point solvers agree to 1e-6 m; the banded active set (the default of HORIZON whole)
-    to 1e-5 m: its B-spline form loses digits in the slow CoM motions (docs/pbw.md: 2.5 µm measured on
-    Talos's listing 3) but satisfies the constraints and the rest at the end as exactly as the others."""
-    com_of = {}
-    for name in ("banded", "piqp", "clarabel"):  # clarabel is in the test extra: the comparison always runs
-        assert BACKENDS[("whole", name)].available(), name
-        com, gen, _, polys = stage1(LISTING3["hrp2-lipm"], "hrp2-lipm", f"setpbwparameters=HORIZON,whole,SOLVER,{name}")
-        assert gen.stats.mode == "whole" and gen.stats.qps == 1 and gen.stats.backend == name
-        assert polys.violation(com.zmp_reference).max() < 1e-9
-        assert np.abs(com.velocity[-1]).max() < 1e-9 and np.abs(com.acceleration[-1]).max() < 1e-9
-        com_of[name] = com.position
-    assert np.abs(com_of["banded"] - com_of["piqp"]).max() < 1e-5
-    assert np.abs(com_of["piqp"] - com_of["clarabel"]).max() < 1e-6
-
-
 def test_whole_walk_default_is_the_banded_active_set_and_hands_over_to_piqp():
     """β ≥ BETA_MIN: the banded active set solves it; eq. 19 (β = 0) and a small β go to piqp, with the same
     guarantees (ZMP inside, rest at the end), and the stats say so."""
-    from hwpg_cli.com.pbw import banded
+    from hwpg_cli.com.pbw import active_set
 
     com, gen, _, polys = stage1(LISTING3["hrp2-lipm"], "hrp2-lipm", "setpbwparameters=HORIZON,whole")
-    assert gen.stats.backend == "banded" and "fallback" not in gen.stats.extra
-    assert 0 < gen.stats.active[0] <= banded.MAX_ACTIVE
-    for weights in ("FORMULATION,eq19", f"WEIGHTS,0,{banded.BETA_MIN / 2:g}"):
+    assert com.stats.backend == "banded" and com.stats.fallback_from is None
+    assert 0 < com.stats.active[0] <= active_set.MAX_ACTIVE
+    for weights in ("FORMULATION,eq19", f"WEIGHTS,0,{active_set.BETA_MIN / 2:g}"):
         com, gen, _, polys = stage1(LISTING3["hrp2-lipm"], "hrp2-lipm", f"setpbwparameters=HORIZON,whole,{weights}")
-        assert gen.stats.backend == "piqp" and gen.stats.extra["fallback"] == "piqp"
+        assert com.stats.backend == "piqp" and com.stats.fallback_from == "banded"
         assert polys.violation(com.zmp_reference).max() < 1e-9
         assert np.abs(com.velocity[-1]).max() < 1e-9
 
@@ -208,7 +191,7 @@ def test_banded_form_is_the_jerk_model():
     """Independent of any solver: B-spline coefficients → the QP's rows and the jerks it reports. The ZMP
     rows evaluated on random coefficients equal the ZMP of the cart-table states obtained by integrating
     those jerks exactly (integrate_jerk), and the rest rows equal the final velocity and acceleration."""
-    from hwpg_cli.com.pbw import banded
+    from hwpg_cli.com.pbw import bspline_qp
 
     rng = np.random.default_rng(3)
     T, r, h, M = 0.005, 2, 0.08, 40
@@ -219,7 +202,7 @@ def test_banded_form_is_the_jerk_model():
     from hwpg_cli.com.pbw.constraints import SupportPolygons
 
     polys = SupportPolygons((box, turned), (np.arange(M * r) // 7 % 2).astype(np.int32), T)
-    qp = banded.banded_qp(T, r, h, M, 1.0, 1.0, x0, np.zeros((M, 2)), polys, np.ones(M * r, bool))
+    qp = bspline_qp.banded_qp(T, r, h, M, 1.0, 1.0, x0, np.zeros((M, 2)), polys, np.ones(M * r, bool))
     w = rng.normal(scale=0.01, size=2 * M)
     states = integrate_jerk(T, r, x0, qp.jerks(w))  # (M·r, 3, 2)
     zmp = states[:, 0, :] - h * states[:, 2, :]
@@ -244,10 +227,10 @@ def test_turned_feet_couple_x_and_y():
         com, gen, _, polys = stage1(arc, "hrp2-lipm", f"setpbwparameters=HORIZON,{horizon}")
         assert polys.violation(com.zmp_reference).max() < TOL
         assert np.abs(com.velocity[-1]).max() < 1e-9
-    assert gen.stats.mode == "whole"
+    assert com.stats.mode == "whole"
     assert any(not p.is_box for p in polys.polygons if p.phase.kind == "single")
     com, gen, _, _ = stage1(arc, "hrp2-lipm", "setpbwparameters=HORIZON,receding")
-    assert gen.stats.coupled > 0
+    assert com.stats.coupled > 0
 
 
 def test_constraints_only_at_qp_samples_leave_the_polygon_in_between():

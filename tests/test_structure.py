@@ -19,10 +19,6 @@ CODE_DIRS = ("hwpg_cli", "benchmarks", "examples")
 
 #: today's offenders, "path" for a module and "path::function" for a function; shrink it, never grow it
 ALLOWED: frozenset[str] = frozenset({
-    "hwpg_cli/com/pbw/banded.py",
-    "hwpg_cli/com/pbw/banded.py::banded_qp",
-    "hwpg_cli/com/pbw/banded.py::solve",
-    "hwpg_cli/com/pbw/solvers.py",
     "hwpg_cli/plot/data.py::_load",
     "hwpg_cli/plot/topview.py::draw_top_view",
     "hwpg_cli/posture/leg_ik.py::from_model",

@@ -37,7 +37,7 @@ Keys = dict[str, tuple[Arg, ...]]
 
 
 def _solvers() -> list[str]:
-    from hwpg_cli.com.pbw.solvers import backend_names
+    from hwpg_cli.com.pbw.backends import backend_names
 
     return ["auto", *backend_names()]
 
@@ -167,7 +167,7 @@ def read_settings(state: Any, period: float) -> PbwSettings:
 
 def _check_solver(state: Any, horizon: str, solver: str) -> None:
     """The solver solves that horizon's form and its Python package is installed (else a located error)."""
-    from hwpg_cli.com.pbw.solvers import UnknownSolver, get_backend
+    from hwpg_cli.com.pbw.backends import UnknownSolver, get_backend
 
     try:
         b = get_backend(horizon, solver)

@@ -17,7 +17,7 @@ The hull of two soles with the same yaw is the Minkowski sum of one sole with
 the segment joining them: the sole's own edges plus two edges parallel to
 that segment. In the sole's frame it is the bounding box intersected with one
 slab; with both feet unturned (a straight walk) the QP is separable in x and y
-except for that slab, which is what :mod:`hwpg_cli.com.pbw.solvers` exploits.
+except for that slab, which is what :mod:`hwpg_cli.com.pbw.receding_daqp` exploits.
 """
 
 from __future__ import annotations

@@ -11,6 +11,7 @@ commands and settings: :mod:`~hwpg_cli.com.pbw.commands`.
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -24,27 +25,35 @@ from hwpg_cli.errors import PlanRejected
 
 if TYPE_CHECKING:
     from hwpg_cli.com.pbw.constraints import SupportPolygons
-    from hwpg_cli.com.pbw.solvers import SolveStats
+    from hwpg_cli.com.pbw.walk import SolveStats, Walk
 
 #: how far outside its polygon the planned ZMP may be before the plan is refused [m]
 ZMP_TOLERANCE = 1e-7
 
 
+@dataclass(frozen=True, eq=False)
+class PbwTrajectory(ComTrajectory):
+    """A PBW CoM trajectory, with what its solver did (``stats``)."""
+
+    stats: SolveStats = field(kw_only=True)
+
+
 @register_com_generator
 class PbwQpCom:
-    """The CoM whose ZMP a QP keeps inside the support polygons (Wieber 2006; Stasse et al. §6.3)."""
+    """The CoM whose ZMP a QP keeps inside the support polygons (Wieber 2006; Stasse et al. §6.3).
+
+    Its parameters are its settings; it keeps no state: the solver's statistics come with each result."""
 
     name = NAME
 
     def __init__(self, settings: PbwSettings):
         self.settings = settings
-        self.stats: SolveStats | None = None  # of the last generate()
 
     @classmethod
     def from_context(cls, ctx) -> PbwQpCom:
         return cls(read_settings(ctx.state, ctx.params.period))
 
-    def generate(self, problem: ComProblem) -> ComTrajectory:
+    def generate(self, problem: ComProblem) -> PbwTrajectory:
         if self.settings.horizon == "whole":  # a few banded or sparse factorisations: no BLAS threads to tame
             return self._generate(problem)
         from hwpg_cli.com.pbw.blas import single_thread_blas
@@ -52,21 +61,16 @@ class PbwQpCom:
         with single_thread_blas():
             return self._generate(problem)
 
-    def _generate(self, problem: ComProblem) -> ComTrajectory:
-        from hwpg_cli.com.pbw.constraints import support_polygons
+    def _walk(self, problem: ComProblem, polys: SupportPolygons) -> Walk:
+        """The QP problem of the walk. The QP samples are laid out so that the last one is the last row (where
+        the plan ends at rest); the o < r control samples before the first QP period stand still."""
         from hwpg_cli.com.pbw.formulation import KAJITA_BETA, Criterion
-        from hwpg_cli.com.pbw.solvers import Walk, solve_walk
+        from hwpg_cli.com.pbw.walk import Walk
 
-        s, m, tl = self.settings, problem.model, problem.timeline
-        T, r, N = m.period, s.r, s.N
-        h = m.h
-        rows = tl.rows
-        # The QP samples are laid out so that the last one is the last row (where the plan ends at
-        # rest); the o < r control samples before the first QP period stand still.
-        M = rows // r
-        o = rows - M * r
-        polys = support_polygons(problem.plan, tl, problem.sole, s.margins)
-        need = (M + N) * r + o
+        s, m, rows = self.settings, problem.model, problem.timeline.rows
+        M = rows // s.r
+        o = rows - M * s.r
+        need = (M + s.N) * s.r + o
         ref = problem.zmp.xy
         if ref.shape[0] < need:
             ref = np.vstack((ref, np.repeat(ref[-1:], need - ref.shape[0], axis=0)))
@@ -76,29 +80,42 @@ class PbwQpCom:
             crit = Criterion("eq18", 0.0, KAJITA_BETA)
         else:
             crit = Criterion(s.formulation, s.alpha, s.beta)
-        walk = Walk(T, r, N, h, crit, polys.shifted(o), ref[o:], x0, M, s.every_sample, o)
+        return Walk(m.period, s.r, s.N, m.h, crit, polys.shifted(o), ref[o:], x0, M, s.every_sample, o)
+
+    def _generate(self, problem: ComProblem) -> PbwTrajectory:
+        from hwpg_cli.com.pbw.backends import solve_walk
+        from hwpg_cli.com.pbw.constraints import support_polygons
+
+        s, m, rows = self.settings, problem.model, problem.timeline.rows
+        polys = support_polygons(problem.plan, problem.timeline, problem.sole, s.margins)
+        walk = self._walk(problem, polys)
         jerks, stats = solve_walk(walk, s.horizon, s.solver)
-        self.stats = stats
+        o = walk.offset
         states = np.empty((rows, 3, 2))
-        states[:o] = x0
-        states[o:] = integrate_jerk(T, r, x0, jerks)
-        zmp = states[:, 0, :] - h * states[:, 2, :]
+        states[:o] = walk.x0
+        states[o:] = integrate_jerk(m.period, s.r, walk.x0, jerks)
+        zmp = states[:, 0, :] - m.h * states[:, 2, :]
         margin = -polys.violation(zmp)
-        if crit.constrained:
-            k = np.arange(rows)
-            check = (k >= o) & ((k - o) % r == r - 1) if not s.every_sample else np.ones(rows, bool)
-            worst = int(np.argmin(np.where(check, margin, np.inf)))
-            if check[worst] and margin[worst] < -ZMP_TOLERANCE:
-                phase = polys.polygons[polys.index[worst]].phase
-                raise PlanRejected(
-                    f"PBW: the ZMP leaves the support polygon by {-margin[worst]:.2e} m at "
-                    f"t = {(worst + 1) * T:.3f} s, step {phase.step}: {phase.text} (the solver "
-                    f"{stats.backend} is not accurate enough: choose another with "
-                    f":setpbwparameters SOLVER, or lower the margins)")
+        if walk.criterion.constrained:
+            self._check(margin, polys, o, m.period, stats)
         com = cart_table_trajectory(problem, states, zmp)
-        return ComTrajectory(position=com.position, velocity=com.velocity, acceleration=com.acceleration,
+        return PbwTrajectory(position=com.position, velocity=com.velocity, acceleration=com.acceleration,
                              yaw=com.yaw, zmp_reference=com.zmp_reference,
-                             extra=_datasets(problem, polys, margin, rows, T))
+                             extra=_datasets(problem, polys, margin, rows, m.period), stats=stats)
+
+    def _check(self, margin: np.ndarray, polys: SupportPolygons, o: int, T: float, stats: SolveStats) -> None:
+        """Refuse a solver answer whose ZMP leaves a polygon at a constrained sample (margin [m], > 0 inside)."""
+        rows, r = margin.shape[0], self.settings.r
+        k = np.arange(rows)
+        check = (k >= o) & ((k - o) % r == r - 1) if not self.settings.every_sample else np.ones(rows, bool)
+        worst = int(np.argmin(np.where(check, margin, np.inf)))
+        if check[worst] and margin[worst] < -ZMP_TOLERANCE:
+            phase = polys.polygons[polys.index[worst]].phase
+            raise PlanRejected(
+                f"PBW: the ZMP leaves the support polygon by {-margin[worst]:.2e} m at "
+                f"t = {(worst + 1) * T:.3f} s, step {phase.step}: {phase.text} (the solver "
+                f"{stats.backend} is not accurate enough: choose another with "
+                f":setpbwparameters SOLVER, or lower the margins)")
 
 
 def _datasets(problem: ComProblem, polys: SupportPolygons, margin: np.ndarray, rows: int, T: float) -> dict:
