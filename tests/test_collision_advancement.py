@@ -55,9 +55,12 @@ def same_as_exhaustive(robot, cm, q, threshold=0.0):
     assert np.array_equal(np.where(measured, fast, np.inf) <= threshold, full <= threshold)
     # the point of it: at least ten times fewer distances than the exhaustive check
     assert cost["measured"] * 10 <= q.shape[0] * len(cm.pair_names)
+    # elsewhere a lower bound: never above the exhaustive distance (GJK's tolerance aside)
+    b = cm.bounds(robot.model, q, False, threshold)
+    assert np.array_equal(b.exact, measured) and np.isfinite(b.bound).all()
+    assert (b.bound <= full + 1e-9).all()
+    assert (b.bound[~b.exact] > full.min()).all()  # a bound is above the walk's minimum: its minimum is exact
     return full, cost
-
-
 def test_legs_that_collide(talos):
     robot, cm = talos
     q = swinging_legs(robot)

@@ -16,7 +16,7 @@ import pytest
 from conftest import run_hwpg
 from scipy.spatial import ConvexHull
 
-from hwpg_cli.validation import inputs_from_file, run_checks, validate_file
+from hwpg_cli.validation import Thresholds, inputs_from_file, run_checks, validate_file
 
 SCRIPT = "commands/talos-listing1.txt"
 ALL_CHECKS = {"zmp_support", "joint_limits", "joint_velocities", "stance_sliding", "foot_clearance",
@@ -128,6 +128,23 @@ def test_longer_double_support_passes_every_check(report50):
         assert report["zmp_support"].value == pytest.approx(_margin_scipy(f, k, f["zmp/multibody"][k]), abs=1e-9)
 
 
+def test_self_collision_series_is_a_lower_bound_with_its_flags(report50):
+    """The file's series against the exhaustive check: the distance where flagged exact, a
+    lower bound elsewhere, never NaN, its minimum the check's value."""
+    report, path = report50
+    with h5py.File(path, "r") as f:
+        bound, exact = f["validation/self_collision"][()], f["validation/self_collision_exact"][()]
+        assert exact.dtype == bool and exact.shape == bound.shape and f["validation/self_collision_exact"].dims[0]
+        data, attrs = inputs_from_file(f)
+    full = run_checks(data, attrs, thresholds=Thresholds(collision_stride=1), only=["self_collision"])
+    ref = full["self_collision"].series
+    assert np.isfinite(bound).all() and exact.any() and not exact.all()
+    gjk = 2e-6  # GJK's tolerance (1e-6 m) on either distance: it warm-starts from a pair's last query
+    np.testing.assert_allclose(bound[exact], ref[exact], rtol=0, atol=gjk)
+    assert (bound <= ref + gjk).all() and bound.min() == report["self_collision"].value
+    assert full["self_collision"].exact.all()  # the exhaustive check measures everything
+
+
 def test_zmp_support_margin_of_every_sample_is_scipys(plan20):
     """The vectorised margins (all support phases at once) against scipy's hull sample by
     sample, every 7th sample and every sample where the ZMP is outside."""
@@ -168,14 +185,13 @@ def test_library_on_data_in_memory_matches_the_file(report50, plan50):
         np.testing.assert_array_equal(c.series, report[c.name].series)
         assert c.value == report[c.name].value
     ds = report.datasets()
-    assert set(ds) == {f"validation/{n}" for n in ALL_CHECKS}
+    assert set(ds) == {f"validation/{n}" for n in ALL_CHECKS} | {"validation/self_collision_exact"}
     assert ds["validation/leg_reach"].attrs["columns"] == "left,right"
     lines = report.summary_lines()
     assert lines[0].startswith("validation: PASS") and len(lines) == 1 + len(ALL_CHECKS)
 
 
 def test_every_sample_collision_pass_agrees_with_the_two_pass_default(report50, plan50):
-    from hwpg_cli.validation import Thresholds
 
     with h5py.File(plan50, "r") as f:
         data, attrs = inputs_from_file(f)

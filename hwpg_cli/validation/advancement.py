@@ -40,6 +40,8 @@ SLACK = 1e-5
 CHUNK = 8192
 #: a separating-axis bound evaluates the support function exactly every ANCHOR samples
 ANCHOR = 8
+#: samples of the first window of a separating-axis bound (then 4 times longer each)
+WINDOW = 256
 
 
 @dataclass(frozen=True, eq=False)
@@ -132,10 +134,13 @@ class PairGeometry:
 
 @dataclass
 class Measurements:
-    """What the advancement measured: per sample the smallest distance and its pair."""
+    """What the advancement measured: per sample the smallest measured distance and its pair,
+    and a lower bound of the smallest distance of all pairs (equal to ``best`` where that is
+    the exact smallest distance) [m]."""
 
     best: np.ndarray
     which: np.ndarray
+    bound: np.ndarray
     count: int = 0
     samples: int = 0
     level: float = np.inf
@@ -155,9 +160,10 @@ class _PairChunk:
     pb: np.ndarray
 
 
-def chunk_bounds(geo: PairGeometry, frames: Frames, level: float) -> dict[int, _PairChunk]:
+def chunk_bounds(geo: PairGeometry, frames: Frames, level: float) -> tuple[dict[int, _PairChunk], float]:
     """The pairs whose bounding spheres come within ``level`` in a chunk, with what their
-    separating-axis bounds need.
+    separating-axis bounds need, and a lower bound of the other pairs' distances over the
+    chunk [m] (above ``level``).
 
     The pairs are first screened every ``ANCHOR`` samples, the bound lowered by how far the
     two centres can move in between (their largest step in the chunk), then the candidates
@@ -171,13 +177,14 @@ def chunk_bounds(geo: PairGeometry, frames: Frames, level: float) -> dict[int, _
     reach = geo.radius[a] + geo.radius[b]
     coarse = _sphere(centres[:, :, ::ANCHOR], a, b, reach).min(axis=1) - (ANCHOR - 1) * (step[a] + step[b])
     cand = np.flatnonzero(coarse <= level)
+    others = np.delete(coarse, cand)
     spheres = _sphere(centres, a[cand], b[cand], reach[cand])
     R, p = frames.rotation, frames.translation
     out: dict[int, _PairChunk] = {}
     for i, sphere in zip(cand.tolist(), spheres):
         ja, jb = int(geo.joint[a[i]]), int(geo.joint[b[i]])
         out[i] = _PairChunk(sphere, np.flatnonzero(sphere <= level), R[ja], p[ja], R[jb], p[jb])
-    return out
+    return out, float(others.min()) if others.size else np.inf
 
 
 def _sphere(centres: np.ndarray, a: np.ndarray, b: np.ndarray, reach: np.ndarray) -> np.ndarray:
@@ -186,34 +193,44 @@ def _sphere(centres: np.ndarray, a: np.ndarray, b: np.ndarray, reach: np.ndarray
     return np.sqrt(dx * dx + dy * dy + dz * dz) - reach[:, None]
 
 
-def separation(geo: PairGeometry, pair: int, pc: _PairChunk, n: np.ndarray, j0: int, tau: float) -> int:
+def separation(geo: PairGeometry, pair: int, pc: _PairChunk, n: np.ndarray, j0: int, tau: float
+               ) -> tuple[int, np.ndarray]:
     """The first sample from j0 on where the separating-axis bound along ``n`` (joint a's frame,
-    unit) may be within τ (the chunk's length if none), in windows of growing length.
+    unit) may be within τ (the chunk's length if none), and lower bounds of the pair's
+    distance at the samples before it [m] (each above τ).
 
     The bound at sample j is ``−h_B(m_j) + n·t_j − h_A(n)`` with ``m_j = −R_jᵀ n`` (B's support
-    along −n in joint b's frame). B's support is evaluated exactly every ``ANCHOR`` samples and
-    bounded in between by its Lipschitz constant (|h(m) − h(m')| ≤ L |m − m'| about the
-    bounding sphere's centre); the samples that bound flags are evaluated exactly.
+    along −n in joint b's frame). It is evaluated in windows of growing length from j0 (a
+    pair is measured again a step later, not a chunk later): B's support is evaluated exactly
+    at a window's first sample and bounded in the window by its Lipschitz constant
+    (|h(m) − h(m')| ≤ L |m − m'| about the bounding sphere's centre); the samples that bound
+    flags are evaluated more closely (:func:`_first_within`).
     """
     size = pc.sphere.shape[0]
-    if j0 >= size:
-        return size
     gb = int(geo.pairs[pair, 1])
     sb, c = geo.support[gb], geo.centre[gb]
     h_a = float(geo.support[int(geo.pairs[pair, 0])].along(n[:, None])[0])
-    nw = rotate_fixed(pc.Ra[:, :, j0:], n)  # the axis in the world
-    m = -rotate_back(pc.Rb[:, :, j0:], nw)  # −n in joint b's frame
-    rest = (nw * (pc.pb[:, j0:] - pc.pa[:, j0:])).sum(axis=0) - h_a - c @ m  # the bound without −h_u(m)
-    # h_u(m) ≤ h_u(m₀) + L |m − m₀|: one exact support, then the Lipschitz bound
-    h0 = float(sb.centred_along(m[:, :1])[0])
-    first = np.flatnonzero(rest - h0 - sb.lipschitz * np.sqrt(((m - m[:, :1]) ** 2).sum(axis=0)) <= tau + SLACK)
-    i, width = (int(first[0]), 64) if first.size else (rest.shape[0], 0)
-    while i < rest.shape[0]:
-        hit = _first_within(sb, m[:, i:i + width], rest[i:i + width], tau)
+    parts: list[np.ndarray] = []
+    i0, width = j0, WINDOW
+    while i0 < size:
+        i1 = min(size, i0 + width)
+        nw = rotate_fixed(pc.Ra[:, :, i0:i1], n)  # the axis in the world
+        m = -rotate_back(pc.Rb[:, :, i0:i1], nw)  # −n in joint b's frame
+        rest = (nw * (pc.pb[:, i0:i1] - pc.pa[:, i0:i1])).sum(axis=0) - h_a - c @ m  # the bound without −h_u(m)
+        h0 = float(sb.centred_along(m[:, :1])[0])
+        lower = rest - h0 - sb.lipschitz * np.sqrt(((m - m[:, :1]) ** 2).sum(axis=0))
+        first = np.flatnonzero(lower <= tau + SLACK)
+        i, w = (int(first[0]), 64) if first.size else (rest.shape[0], 0)
+        hit: int | None = None
+        while i < rest.shape[0] and hit is None:
+            hit = _first_within(sb, m[:, i:i + w], rest[i:i + w], tau)
+            hit, i, w = (None if hit is None else i + hit), i + w, min(4 * w, 256)
+        # the samples cleared after a flag were cleared by a closer bound above τ + SLACK
+        parts.append(np.maximum(lower[:hit], tau + SLACK) if first.size else lower)
         if hit is not None:
-            return j0 + i + hit
-        i, width = i + width, min(4 * width, 256)
-    return size
+            return i0 + hit, np.concatenate(parts)
+        i0, width = i1, 4 * width
+    return size, np.concatenate(parts) if parts else np.zeros(0)
 
 
 def _first_within(sb: Support, m: np.ndarray, rest: np.ndarray, tau: float) -> int | None:
@@ -252,7 +269,7 @@ def advance(tree: KinematicTree, geo: PairGeometry, q: np.ndarray, measure, leve
         threshold: the collision threshold [m].
     """
     n = q.shape[0]
-    out = Measurements(np.full(n, np.inf), np.zeros(n, dtype=int))
+    out = Measurements(np.full(n, np.inf), np.zeros(n, dtype=int), np.full(n, np.inf))
     tau = max(threshold, level, 0.0)
     tree = frozen(tree, q)  # forward kinematics of the joints that move only
     geo = geo.welded(tree.welds)
@@ -260,8 +277,10 @@ def advance(tree: KinematicTree, geo: PairGeometry, q: np.ndarray, measure, leve
     axes: dict[int, np.ndarray] = {}  # pair → separating axis (joint a's frame) of its last measurement
     for s in chunks(n, CHUNK):
         frames = placements(tree, np.ascontiguousarray(q[s].T))
-        bounds = chunk_bounds(geo, frames, tau)
-        tau = _advance_chunk(geo, frames, bounds, s.start, measure, out, (tau, threshold), measured_at, axes)
+        bounds, floor = chunk_bounds(geo, frames, tau)
+        lower = {p: pc.sphere.copy() for p, pc in bounds.items()}  # each pair's lower bound [m]
+        tau = _advance_chunk(geo, bounds, lower, s.start, measure, out, (tau, threshold), measured_at, axes)
+        out.bound[s] = np.minimum.reduce([np.full(s.stop - s.start, floor), *lower.values()])
     out.level, out.samples = tau, len(measured_at)
     return out
 
@@ -272,15 +291,23 @@ def _next(pc: _PairChunk, reach: int) -> int | None:
     return int(pc.near[i]) if i < pc.near.size else None
 
 
-def _advance_chunk(geo: PairGeometry, frames: Frames, bounds: dict[int, _PairChunk], start: int, measure,
-                   out: Measurements, levels: tuple[float, float], measured_at: set[int],
+def _separated(geo: PairGeometry, p: int, pc: _PairChunk, axis: np.ndarray, j0: int, tau: float,
+               lower: np.ndarray) -> int:
+    """:func:`separation` from j0, its bounds raising the pair's ``lower`` (a chunk's buffer)."""
+    reach, bound = separation(geo, p, pc, axis, j0, tau)
+    np.maximum(lower[j0:reach], bound, out=lower[j0:reach])
+    return reach
+
+
+def _advance_chunk(geo: PairGeometry, bounds: dict[int, _PairChunk], lower: dict[int, np.ndarray], start: int,
+                   measure, out: Measurements, levels: tuple[float, float], measured_at: set[int],
                    axes: dict[int, np.ndarray]) -> float:
     # pc.near: the samples a pair's sphere bound cannot rule out at the chunk's level; τ only
     # decreases, so they include every sample it cannot rule out later in the chunk
     tau, threshold = levels
     heap = []
     for p, pc in bounds.items():
-        j = _next(pc, separation(geo, p, pc, axes[p], 0, tau) if p in axes else 0)
+        j = _next(pc, _separated(geo, p, pc, axes[p], 0, tau, lower[p]) if p in axes else 0)
         if j is not None:
             heap.append((j, p))
     heapq.heapify(heap)
@@ -299,13 +326,14 @@ def _advance_chunk(geo: PairGeometry, frames: Frames, bounds: dict[int, _PairChu
         for p, dist, nw in zip(due, d.tolist(), direction):
             out.per_pair[p] = out.per_pair.get(p, 0) + 1
             pc = bounds[p]
+            lower[p][k] = dist  # measured: exact
             # separated (beyond the level): skip while the axis keeps the pair apart
             if dist <= tau + SLACK:
                 axes.pop(p, None)
                 reach = k + 1
             else:
                 axes[p] = pc.Ra[:, :, k].T @ nw
-                reach = separation(geo, p, pc, axes[p], k + 1, tau)
+                reach = _separated(geo, p, pc, axes[p], k + 1, tau, lower[p])
             j = _next(pc, reach)
             if j is not None:
                 heapq.heappush(heap, (j, p))

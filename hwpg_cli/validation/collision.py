@@ -17,6 +17,7 @@ the result is the exhaustive check's (the same collisions and the same minimum).
 from __future__ import annotations
 
 import time as _time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -74,25 +75,30 @@ class CollisionModel:
             centres.append(g.placement.act(np.asarray(geom.aabb_center, dtype=float)))
             radii.append(float(geom.aabb_radius))
         self.sphere_centre = np.array(centres).reshape(-1, 3)
+        #: the bounding-sphere centres in the geometries' own frames
+        self.sphere_local = [np.asarray(g.geometry.aabb_center, dtype=float) for g in gm.geometryObjects]
         self.sphere_radius = np.array(radii)
         assert all((int(cp.first), int(cp.second)) == ab for cp, ab in zip(gm.collisionPairs, keep))
         self.load_seconds = _time.perf_counter() - t0
 
     def distances(self, model, q: np.ndarray, exhaustive: bool, threshold: float
                   ) -> tuple[np.ndarray, np.ndarray, dict]:
-        """Per-sample smallest pair distance [m] and the pair index achieving it.
+        """Per-sample smallest pair distance [m] where it is known exactly (NaN elsewhere), the pair
+        index achieving it, and cost figures (:meth:`bounds` without the lower bounds)."""
+        b = self.bounds(model, q, exhaustive, threshold)
+        return np.where(b.exact, b.bound, np.nan), b.which, b.cost
 
-        ``exhaustive``: every pair at every sample. Otherwise conservative advancement
-        (advancement.py): the same collisions and the same minimum, NaN at the samples
-        where no pair came within the level of the minimum (or of ``threshold``).
+    def bounds(self, model, q: np.ndarray, exhaustive: bool, threshold: float) -> DistanceBounds:
+        """A lower bound of the smallest pair distance at every sample, exact where flagged.
 
-        Returns:
-            (N,) distances, (N,) pair indices, and cost figures (seconds, distances measured).
+        ``exhaustive``: every pair at every sample (exact everywhere). Otherwise conservative
+        advancement (advancement.py): the same collisions and the same minimum, exact at every
+        sample where a pair comes within the level of the minimum (or of ``threshold``).
         """
         import pinocchio as pin
 
         from hwpg_cli.dynamics.tree import kinematic_tree
-        from hwpg_cli.validation.advancement import SLACK, PairGeometry, advance, support_of
+        from hwpg_cli.validation.advancement import PairGeometry, advance, support_of
 
         gm = self.geom_model
         n, npairs = q.shape[0], len(self.pair_names)
@@ -105,11 +111,8 @@ class CollisionModel:
             for k in range(n):
                 i = pin.computeDistances(model, data, gm, gd, q[k])
                 best[k], which[k] = results[i].min_distance, i
-            return best, which, {"seconds": _time.perf_counter() - t0, "measured": n * npairs,
-                                 "samples": n}
-        # an upper bound of the smallest distance: every pair at a few samples
-        level = min(results[pin.computeDistances(model, data, gm, gd, q[k])].min_distance
-                    for k in np.unique(np.linspace(0, n - 1, 9).astype(int)))
+            return DistanceBounds(best, np.ones(n, dtype=bool), which, {
+                "seconds": _time.perf_counter() - t0, "measured": n * npairs, "samples": n})
         distance = pin.computeDistance
 
         def measure(k: int, ids: list[int]) -> tuple[np.ndarray, np.ndarray]:
@@ -124,10 +127,42 @@ class CollisionModel:
             geo = self._pair_geometry = PairGeometry(self.pairs, self.sphere_joint, self.sphere_centre,
                                                      self.sphere_radius,
                                                      tuple(support_of(g) for g in gm.geometryObjects))
-        m = advance(kinematic_tree(model), geo, q, measure, float(level), threshold)
-        best = np.where(m.best <= m.level + SLACK, m.best, np.nan)  # exact up to the level (advancement.py)
-        return best, m.which, {"seconds": _time.perf_counter() - t0, "measured": m.count, "samples": m.samples,
-                               "level": m.level}
+        m = advance(kinematic_tree(model), geo, q, measure, self._level(model, data, gd, q), threshold)
+        exact = m.bound >= m.best  # the smallest measured distance is below every other pair's bound
+        return DistanceBounds(np.where(exact, m.best, m.bound), exact, m.which, {
+            "seconds": _time.perf_counter() - t0, "measured": m.count, "samples": m.samples, "level": m.level})
+
+    def _level(self, model, data, gd, q: np.ndarray) -> float:
+        """An upper bound of the smallest distance over the walk [m]: at nine samples, the
+        distances of the four pairs whose bounding spheres come closest."""
+        import pinocchio as pin
+
+        level = np.inf
+        a, b = self.pairs[:, 0], self.pairs[:, 1]
+        for k in np.unique(np.linspace(0, q.shape[0] - 1, 9).astype(int)):
+            pin.updateGeometryPlacements(model, data, self.geom_model, gd, q[k])
+            c = np.array([M.act(x) for M, x in zip(gd.oMg, self.sphere_local)])
+            sphere = np.linalg.norm(c[a] - c[b], axis=1) - self.sphere_radius[a] - self.sphere_radius[b]
+            for i in np.argsort(sphere)[:4].tolist():
+                level = min(level, pin.computeDistance(self.geom_model, gd, i).min_distance)
+        return float(level)
+
+
+@dataclass(frozen=True, eq=False)
+class DistanceBounds:
+    """The smallest distance between the collision hulls of a leg pair over a walk.
+
+    Attributes:
+        bound: (N,) a lower bound [m] (< 0: penetration), the distance itself where ``exact``.
+        exact: (N,) bool: the smallest pair distance was measured at that sample.
+        which: (N,) the pair of the smallest measured distance (meaningful where ``exact``).
+        cost: seconds, distances measured, samples measured (and the advancement's level).
+    """
+
+    bound: np.ndarray
+    exact: np.ndarray
+    which: np.ndarray
+    cost: dict
 
 
 def _activate(gd, npairs: int, active: set[int]) -> None:
@@ -186,25 +221,27 @@ def check_self_collision(ctx: CheckContext) -> CheckResult:
         return CheckResult.skipped(NAME, TITLE, "the model ships no collision geometry on the legs")
     q = np.asarray(ctx["joints/q"], dtype=float)
     thr = ctx.thresholds.collision_distance
-    best, which, cost = cm.distances(robot.model, q, ctx.thresholds.collision_stride == 1, thr)
-    finite = np.where(np.isnan(best), np.inf, best)
-    k = int(np.argmin(finite))
-    worst = float(finite[k])
-    a, b = cm.pair_names[int(which[k])]
-    hit = finite <= thr
-    closest = f"closest {a} – {b} {worst * 1e3:.1f} mm" if worst > 0 else \
-        f"deepest {a} – {b}, {-worst * 1e3:.1f} mm into each other,"
+    b = cm.bounds(robot.model, q, ctx.thresholds.collision_stride == 1, thr)
+    exact = np.where(b.exact, b.bound, np.inf)  # the minimum and every collision are measured exactly
+    k = int(np.argmin(exact))
+    worst = float(exact[k])
+    a, c = cm.pair_names[int(b.which[k])]
+    hit = exact <= thr
+    closest = f"closest {a} – {c} {worst * 1e3:.1f} mm" if worst > 0 else \
+        f"deepest {a} – {c}, {-worst * 1e3:.1f} mm into each other,"
     msg = (f"{closest} at t = {ctx.at(k):.3f} s (> {thr * 1e3:g} mm; "
            f"{len(cm.pair_names)} pairs, convex hulls")
     msg += (", every pair at every sample)" if ctx.thresholds.collision_stride == 1 else
-            f", {cost['measured']} distances measured of {len(cm.pair_names) * len(best)} by conservative advancement)")
+            f", {b.cost['measured']} distances measured of {len(cm.pair_names) * q.shape[0]} by conservative "
+            "advancement)")
     if cm.excluded:
         msg += f"; {cm.excluded}"
     if hit.any():
-        pairs = sorted({cm.pair_names[int(i)] for i in which[hit]})
+        pairs = sorted({cm.pair_names[int(i)] for i in b.which[hit]})
         msg = (f"{', '.join(f'{x} – {y}' for x, y in pairs[:3])}{' …' if len(pairs) > 3 else ''} in collision "
                f"at {int(hit.sum())} samples from t = {ctx.at(int(np.argmax(hit))):.3f} s; " + msg)
     return CheckResult.measured(NAME, TITLE, value=worst, units="m", comparison=">", threshold=thr,
-                                time=ctx.at(k), message=msg, series=best,
+                                time=ctx.at(k), message=msg, series=b.bound, exact=b.exact,
                                 quantity="smallest distance between two collision hulls of a leg pair (< 0: "
-                                         "penetration; NaN: not computed at this sample)")
+                                         "penetration; a lower bound of it where /validation/self_collision_exact "
+                                         "is False)")

@@ -48,6 +48,8 @@ class CheckResult:
         series: (N,) or (N, k) per-sample values of the quantity (None if skipped).
         columns: names of the series' columns when it has several (``("left", "right")``).
         quantity: what one series value is, for the file's readers.
+        exact: (N,) bool where ``series`` is the quantity itself, False where it is only a bound
+            of it (stored as ``<name>_exact``); None: exact at every sample.
         seconds: wall-clock cost of the check [s] (printed, never stored in the file).
     """
 
@@ -63,6 +65,7 @@ class CheckResult:
     series: np.ndarray | None = None
     columns: tuple[str, ...] = ()
     quantity: str = ""
+    exact: np.ndarray | None = None
     seconds: float = field(default=0.0, compare=False)
 
     @property
@@ -77,12 +80,12 @@ class CheckResult:
     @classmethod
     def measured(cls, name: str, title: str, *, value: float, units: str, comparison: str, threshold: float,
                  time: float, message: str, series: np.ndarray | None = None, columns: tuple[str, ...] = (),
-                 quantity: str = "", extra_failure: bool = False) -> CheckResult:
+                 quantity: str = "", extra_failure: bool = False, exact: np.ndarray | None = None) -> CheckResult:
         """A result whose status follows from ``value <comparison> threshold`` (and ``extra_failure``)."""
         ok = compare(float(value), comparison, float(threshold)) and not extra_failure
         return cls(name=name, title=title, status=PASS if ok else FAIL, value=float(value), units=units,
                    comparison=comparison, threshold=float(threshold), time=float(time), message=message,
-                   series=series, columns=columns, quantity=quantity)
+                   series=series, columns=columns, quantity=quantity, exact=exact)
 
     def as_dict(self) -> dict[str, Any]:
         """JSON-ready summary (no series, no timing)."""
@@ -146,7 +149,8 @@ class ValidationReport:
         return lines
 
     def datasets(self, group: str = GROUP) -> dict[str, Dataset]:
-        """``{"validation/<check>": Dataset}`` for every check that produced a series.
+        """``{"validation/<check>": Dataset}`` for every check that produced a series (and
+        ``validation/<check>_exact`` for a series that is a bound at some samples).
 
         Each dataset carries the check's verdict as attributes (``status``, ``passed``,
         ``value``, ``threshold``, ``comparison``, ``time``, ``message``, ``title``,
@@ -162,6 +166,10 @@ class ValidationReport:
             if c.columns:
                 attrs["columns"] = ",".join(c.columns)
             out[f"{group}/{c.name}"] = Dataset(np.asarray(c.series, dtype=float), c.units, "", **attrs)
+            if c.exact is not None:
+                out[f"{group}/{c.name}_exact"] = Dataset(np.asarray(c.exact, dtype=bool), "", "", quantity=(
+                    f"True where /{group}/{c.name} is the {c.quantity.split(' (')[0]} itself, False where it "
+                    "is a lower bound of it"))
         return out
 
     def group_attrs(self, group: str = GROUP) -> dict[str, dict[str, Any]]:
