@@ -379,3 +379,46 @@ def test_plan_imports_only_its_solver(tmp_path):
     r = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip().splitlines()[-1] == "[]"
+
+
+@pytest.mark.parametrize("script", [LISTING3["hrp2-lipm"], "arc"])
+def test_banded_active_set_answer_is_the_optimum(script, monkeypatch):
+    """An optimality certificate independent of how the active set got there (warm-started or not): the KKT
+    conditions of the B-spline QP, P w + q + Gᵀλ = 0 with λ ≥ 0 on the inequality rows, every row satisfied and
+    λ = 0 off the binding ones. The warm start and the textbook start (rest rows only) reach the same optimum."""
+    from hwpg_cli.com.pbw import active_set
+
+    arc = ":SetAlgoForZmpTrajectory PBW\n:supportfoot 1\n:arc 0.0 0.75 30.0 -1\n:lastsupport\n:finish\n"
+    captured = {}
+    real = active_set.solve
+
+    def spy(qp, warm=True):
+        captured["qp"] = qp
+        return real(qp, warm)
+
+    monkeypatch.setattr(active_set, "solve", spy)
+    stage1(arc if script == "arc" else script, "hrp2-lipm")
+    monkeypatch.undo()
+    qp = captured["qp"]
+    M = qp.M
+    Pa = np.zeros((M, M))  # the band (lower storage) as a dense matrix
+    for d in range(4):
+        i = np.arange(M - d)
+        Pa[i + d, i] = Pa[i, i + d] = qp.band[d, : M - d]
+    for warm in (True, False):
+        res = active_set.solve(qp, warm)
+        assert res is not None
+        rows = np.nonzero(res.lam)[0]
+        idx, wz = qp.rows_of(np.arange(qp.b.size))
+        grad = np.concatenate((Pa @ res.w[:M], Pa @ res.w[M:])) + qp.q
+        for i in rows:
+            np.add.at(grad, idx[i], res.lam[i] * qp.normal[i, 0] * wz[i])
+            np.add.at(grad, idx[i] + M, res.lam[i] * qp.normal[i, 1] * wz[i])
+        # stationarity, to the rounding of products with entries of 1e11 (measured 1e-13 relative)
+        assert np.abs(grad).max() < 1e-10 * np.abs(qp.q).max()
+        values = qp.values(res.w)
+        assert values[qp.ne:].max() < 1e-9 and np.abs(values[:qp.ne]).max() < 1e-9  # feasible
+        assert (res.lam[qp.ne:] >= 0).all() and np.abs(values[rows[rows >= qp.ne]]).max() < 1e-9  # complementary
+        captured[warm] = res
+    np.testing.assert_allclose(captured[True].w, captured[False].w, rtol=0, atol=1e-9)
+    assert captured[True].active == captured[False].active

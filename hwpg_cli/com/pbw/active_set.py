@@ -5,6 +5,15 @@ without the ZMP constraints (the end-at-rest rows active), add the most violated
 whose multiplier would become negative, until no row is violated. Each addition costs one banded
 solve; the working-set matrix :math:`S = C_A P^{-1} C_A^T` is kept as a Cholesky factor. That is
 fast when few rows bind: on listing 3 with the default weights 22 of its 7728 ZMP rows do.
+
+**Warm start.** Adding the binding rows one at a time costs one pass over every row and one banded
+solve each. Most of them can be guessed from the optimum without ZMP rows: where its ZMP leaves a
+polygon over a run of consecutive samples, the most violated row of that run. The guessed rows are
+held as equalities all at once (one banded solve with as many right-hand sides, one Cholesky
+factor), less those whose multiplier comes out negative, again until none does; that working set is
+dual feasible, so GI goes on from it and only adds what is still violated (on listing 3: 18 rows
+guessed, 4 added, instead of 26 additions; the same optimum to rounding).
+
 The updates are exact to about 1e-6 relative only (the curvatures below): once no row is violated,
 w is projected back onto the working set's rows, which makes them, and the rest at the end, hold
 to rounding; the optimum itself is good to a few µm of CoM.
@@ -114,6 +123,16 @@ class _WorkingSet:
             self.L[:k - 1, :k - 1] = Lk
         return row
 
+    def start(self, rows: np.ndarray, Yt: np.ndarray, S: np.ndarray, L: np.ndarray, lam: np.ndarray,
+              eq: np.ndarray) -> None:
+        """Hold ``rows`` (with their Y, S, its factor L and their multipliers), in place of an empty set."""
+        k = rows.size
+        while self.Yt.shape[0] < k:
+            self._grow()
+        self.Yt[:k], self.S[:k, :k], self.L[:k, :k] = Yt, S, L
+        self.lam[:k], self.eq[:k] = lam, eq
+        self.rows = [int(i) for i in rows]
+
     def solve(self, v: np.ndarray) -> np.ndarray:
         """S⁻¹ v."""
         k = self.k
@@ -205,12 +224,59 @@ class _DualActiveSet:
         viol[self.inset] = -np.inf
         return viol
 
-    def run(self) -> bool:
-        """The rest rows, then GI's loop, a projection that makes the working set exact, and again; False: the
-        method gave up (infeasible, too many rows, cycling)."""
-        for p in range(self.qp.ne):
-            if not self.add(p, True):
+    def guess(self, v: np.ndarray) -> np.ndarray:
+        """Rows to start from: the rest rows and, of each run of consecutive control samples over which one edge
+        is violated by the optimum without ZMP rows (v: its values), its most violated row."""
+        qp = self.qp
+        viol = np.nonzero(v[qp.ne:] > FEAS_TOL)[0] + qp.ne
+        if not viol.size:
+            return np.arange(qp.ne)
+        nx, ny, smp = qp.normal[viol, 0], qp.normal[viol, 1], qp.sample[viol]
+        order = np.lexsort((smp, ny, nx))
+        viol, nx, ny, smp = viol[order], nx[order], ny[order], smp[order]
+        new = np.r_[True, (nx[1:] != nx[:-1]) | (ny[1:] != ny[:-1]) | (np.diff(smp) > 1)]
+        run = np.cumsum(new) - 1
+        best = viol[np.lexsort((-v[viol], run))][np.nonzero(new)[0]]  # the first of each run by decreasing value
+        if best.size > MAX_ACTIVE // 2:
+            best = best[np.argsort(-v[best])[:MAX_ACTIVE // 2]]
+        return np.concatenate((np.arange(qp.ne), np.sort(best)))
+
+    def warm_start(self, rows: np.ndarray, b0: np.ndarray) -> bool:
+        """Start GI from ``rows`` held as equalities, less those whose multiplier comes out negative (again until
+        none does): a dual-feasible start, so GI then only adds what is still violated. False: the rows are
+        degenerate (their S is not positive definite); the caller then starts from the rest rows alone."""
+        qp, w0 = self.qp, self.w  # b0: values(w0)
+        while True:
+            eq = rows < qp.ne
+            idx, wz = qp.rows_of(rows)
+            E = np.zeros((qp.M, rows.size))
+            nz = wz != 0.0  # the known coefficients (index 0, weight 0) left out: each entry written once
+            E[idx[nz], np.nonzero(nz)[0]] = wz[nz]
+            U, _ = lapack.dpbtrs(self.chol, E, lower=1)
+            N = qp.normal[rows]
+            S = (N @ N.T) * (E.T @ U)
+            L, info = lapack.dpotrf(S, lower=1, clean=1)
+            if info != 0:
                 return False
+            lam, _ = lapack.dpotrs(L, b0[rows], lower=1)
+            neg = ~eq & (lam < 0)
+            if not neg.any():
+                break
+            rows = rows[~neg]
+        Yt = np.hstack((N[:, :1] * U.T, N[:, 1:] * U.T))
+        self.w = w0 - lam @ Yt
+        self.ws.start(rows, Yt, S, L, lam, eq)
+        self.inset[rows] = True
+        return True
+
+    def run(self, warm: bool = True) -> bool:
+        """The rest rows and a guess (``warm``; else the rest rows alone), then GI's loop, a projection that makes
+        the working set exact, and again; False: the method gave up (infeasible, too many rows, cycling)."""
+        v0 = self.qp.values(self.w)
+        if not (warm and self.warm_start(self.guess(v0), v0)):
+            for p in range(self.qp.ne):
+                if not self.add(p, True):
+                    return False
         for _ in range(3):
             while True:
                 viol = self.violated()
@@ -244,16 +310,18 @@ class _DualActiveSet:
         return ActiveSetResult(self.w, lam_rows, self.iterations, ws.k - qp.ne)
 
 
-def solve(qp: BandedQP) -> ActiveSetResult | None:
+def solve(qp: BandedQP, warm: bool = True) -> ActiveSetResult | None:
     """The optimum by the dual active-set method, or None where it does not apply (see the module).
 
-    The caller checks :func:`applies` first (before building ``qp``)."""
+    ``warm``: start from the guessed working set (:meth:`_DualActiveSet.guess`), else from the rest rows alone
+    (the textbook start; the same optimum, more additions). The caller checks :func:`applies` first (before
+    building ``qp``)."""
     chol, info = lapack.dpbtrf(qp.band, lower=1)
     if info != 0:
         return None
     method = _DualActiveSet(qp, chol)
     try:
-        if not method.run():
+        if not method.run(warm):
             return None
     except np.linalg.LinAlgError:  # the working set lost its positive definiteness
         return None

@@ -124,6 +124,18 @@ class BandedQP:
         wz = np.where(idx >= 0, self.W[k % self.r], 0.0)
         return np.maximum(idx, 0), wz
 
+    def rows_of(self, ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`row` of several rows at once: (k, 4) coefficient indices and (k, 4) weights."""
+        idx = np.empty((ids.size, 4), dtype=np.int64)
+        wz = np.empty((ids.size, 4))
+        rest = ids < self.ne
+        idx[rest], wz[rest] = self.rest_idx[ids[rest]], self.rest_w[ids[rest]]
+        k = self.sample[ids[~rest]]
+        full = (k // self.r)[:, None] + np.arange(-3, 1)[None, :]
+        idx[~rest] = np.maximum(full, 0)
+        wz[~rest] = np.where(full >= 0, self.W[k % self.r], 0.0)
+        return idx, wz
+
     def jerks(self, w: np.ndarray) -> np.ndarray:
         """(M, 2) jerk of each QP period [m/s³] from the unknowns."""
         jw = np.array([-1.0, 3.0, -3.0, 1.0]) / self.Tq**3

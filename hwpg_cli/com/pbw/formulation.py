@@ -39,12 +39,15 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.linalg
-import scipy.sparse as sp
 
 from hwpg_cli.com.cart_table import discrete, zmp_row
+
+if TYPE_CHECKING:  # scipy.sparse is imported only by the sparse whole-walk form (40 ms): not the default's path
+    import scipy.sparse as sp
 
 
 @dataclass(frozen=True, eq=False)
@@ -262,6 +265,8 @@ class _Triplets:
         self.vals.append(vals)
 
     def csc(self, shape: tuple[int, int]) -> sp.csc_matrix:
+        import scipy.sparse as sp
+
         return sp.csc_matrix((np.concatenate(self.vals), (np.concatenate(self.rows), np.concatenate(self.cols))),
                              shape=shape)
 
@@ -278,6 +283,8 @@ def whole_walk_qp(pred1: Prediction, criterion: Criterion, x0: np.ndarray, zref:
         constrained_samples: per control sample of the walk (M·r), whether the ZMP is
             constrained there (default: every sample).
     """
+    import scipy.sparse as sp
+
     h = pred1.h
     A, B = pred1.A, pred1.B
     alpha, beta = criterion.weights
@@ -327,6 +334,8 @@ def whole_walk_qp(pred1: Prediction, criterion: Criterion, x0: np.ndarray, zref:
 
 def _zmp_rows(pred1: Prediction, polygons, M: int, x0: np.ndarray, iu: np.ndarray,
               constrained: np.ndarray | None):
+    import scipy.sparse as sp
+
     r, h = pred1.r, pred1.h
     C = zmp_row(h)
     CAs = pred1.As.transpose(0, 2, 1) @ C  # (r, 3)
