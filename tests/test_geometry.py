@@ -175,3 +175,17 @@ def test_rotations_import_scipy_spatial_only_when_used():
             "r.rpy_to_matrix((0, 0, 1)); print(a, 'scipy.spatial' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
     assert out == ["False", "True"]
+
+
+def test_no_second_hull_or_quaternion_formula_outside_the_geometry_module():
+    # the marks of a copy: a hull's own definition, the quaternion → matrix diagonal term 1 - 2(..),
+    # the half angles of a quaternion built from angles; checked on the marks' own example first
+    import re
+    from pathlib import Path
+
+    marks = re.compile(r"def convex_hull\(|1 - 2 \* \(|(sin|cos)\(\w+ / 2\)")
+    assert all(marks.search(t) for t in ("def convex_hull(p):", "1 - 2 * (y * y + z * z)", "np.sin(yaw / 2)"))
+    root = Path(__file__).resolve().parent.parent / "hwpg_cli"
+    found = [f"{p.relative_to(root)}:{i}" for p in root.rglob("*.py") if p.parent.name != "geometry"
+             for i, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1) if marks.search(line)]
+    assert found == []

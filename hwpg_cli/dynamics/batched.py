@@ -17,17 +17,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from hwpg_cli.dynamics.tree import FREE_FLYER, PRISMATIC, KinematicTree, TreeJoint
+from hwpg_cli.geometry.rotations import quat_to_matrix
 
 #: samples per chunk: numpy's per-call cost stays small, the working set bounded
 CHUNK = 2048
 
 
 def quat_to_rotation(quat: np.ndarray) -> np.ndarray:
-    """(4, N) unit quaternions (x, y, z, w) → (3, 3, N) rotations."""
-    x, y, z, w = quat
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+    """(4, …) unit quaternions (x, y, z, w) → (3, 3, …) rotations (samples last, as here)."""
+    return np.moveaxis(quat_to_matrix(np.moveaxis(quat, 0, -1)), (-2, -1), (0, 1))
 
 
 def times_fixed(R: np.ndarray, M: np.ndarray) -> np.ndarray:

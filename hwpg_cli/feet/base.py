@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING, Protocol, runtime_checkable
 import numpy as np
 
 from hwpg_cli.core.registry import NamedRegistry, Strategy
+from hwpg_cli.geometry.rotations import yaw_pitch_to_matrix, yaw_pitch_to_quat
 from hwpg_cli.robot.robot_file import SoleSpec
 from hwpg_cli.steps.footsteps import StepPlan
 from hwpg_cli.steps.timeline import Timeline
@@ -63,23 +64,11 @@ class FootTrajectory:
 
     def rotation(self) -> np.ndarray:
         """(N, 3, 3) orientation R_z(yaw)·R_y(pitch)."""
-        return rot_z_y(self.yaw, self.pitch)
+        return yaw_pitch_to_matrix(self.yaw, self.pitch)
 
     def quaternion(self) -> np.ndarray:
         """(N, 4) orientation as x, y, z, w."""
-        hy, hp = self.yaw / 2, self.pitch / 2
-        cy, sy, cp, sp = np.cos(hy), np.sin(hy), np.cos(hp), np.sin(hp)
-        # q = q_z(yaw) ⊗ q_y(pitch)
-        return np.column_stack((-sy * sp, cy * sp, sy * cp, cy * cp))
-
-
-def rot_z_y(yaw: np.ndarray, pitch: np.ndarray) -> np.ndarray:
-    cy, sy, cp, sp = np.cos(yaw), np.sin(yaw), np.cos(pitch), np.sin(pitch)
-    R = np.empty(yaw.shape + (3, 3))
-    R[..., 0, 0], R[..., 0, 1], R[..., 0, 2] = cy * cp, -sy, cy * sp
-    R[..., 1, 0], R[..., 1, 1], R[..., 1, 2] = sy * cp, cy, sy * sp
-    R[..., 2, 0], R[..., 2, 1], R[..., 2, 2] = -sp, 0.0, cp
-    return R
+        return yaw_pitch_to_quat(self.yaw, self.pitch)
 
 
 @dataclass(frozen=True, eq=False)

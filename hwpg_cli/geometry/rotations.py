@@ -89,6 +89,17 @@ def yaw_pitch_to_quat(yaw: npt.ArrayLike, pitch: npt.ArrayLike) -> np.ndarray:
     return rpy_to_quat(np.stack(np.broadcast_arrays(zeros, pitch, yaw), axis=-1))
 
 
+def yaw_pitch_to_matrix(yaw: npt.ArrayLike, pitch: npt.ArrayLike) -> np.ndarray:
+    """(N, 3, 3) rotation matrices R = Rz(yaw)·Ry(pitch) of (N,) angles [rad]."""
+    zeros = np.zeros_like(np.asarray(yaw, dtype=float))
+    return rpy_to_matrix(np.stack(np.broadcast_arrays(zeros, pitch, yaw), axis=-1))
+
+
+def yaw_to_matrix(yaw: npt.ArrayLike) -> np.ndarray:
+    """(N, 3, 3) rotation matrices of turns by (N,) yaw angles [rad] about z."""
+    return yaw_pitch_to_matrix(yaw, np.zeros_like(np.asarray(yaw, dtype=float)))
+
+
 def yaw_to_quat(yaw: npt.ArrayLike) -> np.ndarray:
     """(N, 4) quaternions x, y, z, w of turns by (N,) yaw angles [rad] about z."""
     return yaw_pitch_to_quat(yaw, np.zeros_like(np.asarray(yaw, dtype=float)))

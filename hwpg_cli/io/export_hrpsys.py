@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from hwpg_cli.errors import BadInput, TrajectoryFileError
+from hwpg_cli.geometry.rotations import quat_to_rpy
 from hwpg_cli.io.atomic import atomic_outputs, write_bytes
 
 TIME_FORMAT = "%.6f"  # [s]: µs resolution
@@ -32,16 +33,9 @@ def rpy_from_quaternion(quat: np.ndarray) -> np.ndarray:
 
     The yaw is unwrapped (continuous across ±π), as hrpsys interpolates the columns.
     """
-    q = np.asarray(quat, dtype=float)
-    q = q / np.linalg.norm(q, axis=1, keepdims=True)
-    x, y, z, w = q.T
-    r20 = 2 * (x * z - y * w)
-    r21, r22 = 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)
-    r10, r00 = 2 * (x * y + z * w), 1 - 2 * (y * y + z * z)
-    roll = np.arctan2(r21, r22)
-    pitch = np.arcsin(np.clip(-r20, -1.0, 1.0))
-    yaw = np.unwrap(np.arctan2(r10, r00))
-    return np.column_stack([roll, pitch, yaw])
+    rpy = quat_to_rpy(quat)
+    rpy[:, 2] = np.unwrap(rpy[:, 2])
+    return rpy
 
 
 def remaining_times(contact: np.ndarray, time: np.ndarray) -> np.ndarray:

@@ -11,6 +11,7 @@ import numpy as np
 
 from hwpg_cli import __version__
 from hwpg_cli.core.physics import GRAVITY
+from hwpg_cli.geometry.rotations import quat_to_matrix, yaw_to_matrix
 from hwpg_cli.io.columns import configuration_columns, velocity_columns
 from hwpg_cli.io.trajectory_file import Dataset, write_trajectory
 from hwpg_cli.pipeline import PlanResult
@@ -22,17 +23,8 @@ def waist_poses(result: PlanResult) -> tuple[np.ndarray, np.ndarray]:
     """(rows, 3) waist positions and (rows, 3, 3) orientations (the CoM point for a point mass)."""
     if result.motion is not None:
         q = result.motion.posture.q
-        x, y, z, w = q[:, 3], q[:, 4], q[:, 5], q[:, 6]
-        R = np.empty((q.shape[0], 3, 3))
-        R[:, 0, 0], R[:, 0, 1], R[:, 0, 2] = 1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)
-        R[:, 1, 0], R[:, 1, 1], R[:, 1, 2] = 2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)
-        R[:, 2, 0], R[:, 2, 1], R[:, 2, 2] = 2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)
-        return q[:, :3].copy(), R
-    yaw = result.com.yaw
-    c, s = np.cos(yaw), np.sin(yaw)
-    R = np.zeros((yaw.shape[0], 3, 3))
-    R[:, 0, 0], R[:, 0, 1], R[:, 1, 0], R[:, 1, 1], R[:, 2, 2] = c, -s, s, c, 1.0
-    return result.com.position.copy(), R
+        return q[:, :3].copy(), quat_to_matrix(q[:, 3:7])
+    return result.com.position.copy(), yaw_to_matrix(result.com.yaw)
 
 
 def zmp_in_waist(result: PlanResult) -> np.ndarray:

@@ -28,11 +28,12 @@ import numpy as np
 from hwpg_cli.errors import JointLimitExceeded
 from hwpg_cli.feet.base import FeetTrajectories
 from hwpg_cli.feet.polynomial import quintic_blend
+from hwpg_cli.geometry.rotations import yaw_to_matrix
 from hwpg_cli.language.registry import Arg, parameter
 from hwpg_cli.planners.obstacle import Obstacle, obstacle_from_state
 from hwpg_cli.posture.arm_swing import arm_swing_angles
 from hwpg_cli.posture.base import Posture, register_posture_realizer
-from hwpg_cli.posture.waist_bound import WaistBoundRealization, _yaw_rotations
+from hwpg_cli.posture.waist_bound import WaistBoundRealization
 from hwpg_cli.robot.robot_file import SIDES
 
 NAME = "step-over upper body"
@@ -117,7 +118,7 @@ class StepOverUpperBody(WaistBoundRealization):
     def base_poses(self, com: np.ndarray, com_yaw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         pos, rot = super().base_poses(com, com_yaw)
         if self._psi is not None:
-            rot = _yaw_rotations(self._psi[: com.shape[0]]) @ rot
+            rot = yaw_to_matrix(self._psi[: com.shape[0]]) @ rot
         return pos, rot
 
     def moving_joints(self) -> list[int]:
@@ -137,7 +138,7 @@ class StepOverUpperBody(WaistBoundRealization):
         if not self.swing_gain or sw is None:
             return
         n = q.shape[0]
-        Rz_t = np.swapaxes(_yaw_rotations(com_yaw), 1, 2)
+        Rz_t = np.swapaxes(yaw_to_matrix(com_yaw), 1, 2)
         lo, hi = self.robot.model.lowerPositionLimit, self.robot.model.upperPositionLimit
         for side in SIDES:
             rel = feet.side(side).position[:n] - base_pos

@@ -14,6 +14,7 @@ import numpy as np
 
 from hwpg_cli.errors import JointLimitExceeded, OutOfReach
 from hwpg_cli.feet.base import FeetTrajectories
+from hwpg_cli.geometry.rotations import matrix_to_quat, quat_to_matrix, yaw_to_matrix
 from hwpg_cli.posture.arm_swing import arm_swing_angles
 from hwpg_cli.posture.base import Posture, register_posture_realizer
 from hwpg_cli.posture.leg_ik import LegGeometry, LegStructureError, solve_leg_ik
@@ -23,42 +24,6 @@ from hwpg_cli.robot.robot_file import SIDES
 
 NAME = "waist bound to the CoM"
 LIMIT_TOLERANCE = 1e-9  # [rad] joints at a limit in the reference pose are not violations
-
-
-def _yaw_rotations(yaw: np.ndarray) -> np.ndarray:
-    c, s = np.cos(yaw), np.sin(yaw)
-    R = np.zeros(yaw.shape + (3, 3))
-    R[..., 0, 0], R[..., 0, 1], R[..., 1, 0], R[..., 1, 1], R[..., 2, 2] = c, -s, s, c, 1.0
-    return R
-
-
-def _quat_vectorised(R: np.ndarray) -> np.ndarray:
-    # Shepperd's method on the largest of w, x, y, z for accuracy.
-    tr = np.trace(R, axis1=1, axis2=2)
-    d = np.stack((tr, R[:, 0, 0], R[:, 1, 1], R[:, 2, 2]), axis=1)
-    k = np.argmax(d, axis=1)
-    q = np.empty((R.shape[0], 4))
-    for case in range(4):
-        m = k == case
-        if not m.any():
-            continue
-        r = R[m]
-        if case == 0:
-            s = 2.0 * np.sqrt(1.0 + tr[m])
-            q[m] = np.column_stack((r[:, 2, 1] - r[:, 1, 2], r[:, 0, 2] - r[:, 2, 0], r[:, 1, 0] - r[:, 0, 1],
-                                    s * s / 4)) / s[:, None]
-        else:
-            i = case - 1
-            j, k = (i + 1) % 3, (i + 2) % 3
-            s = 2.0 * np.sqrt(1.0 + r[:, i, i] - r[:, j, j] - r[:, k, k])
-            v = np.empty((r.shape[0], 4))
-            v[:, i] = s * s / 4
-            v[:, j] = r[:, j, i] + r[:, i, j]
-            v[:, k] = r[:, k, i] + r[:, i, k]
-            v[:, 3] = r[:, k, j] - r[:, j, k]
-            q[m] = v / s[:, None]
-    q *= np.where(q[:, 3:4] < 0, -1.0, 1.0)
-    return q
 
 
 @register_posture_realizer
@@ -78,7 +43,7 @@ class WaistBoundRealization:
         self.arm_gain = arm_gain
         q0 = robot.q_ref
         self.q_ref = q0
-        self.R_base_ref = _quat_to_matrix(q0[3:7])
+        self.R_base_ref = quat_to_matrix(q0[3:7])
         self.offset = q0[:3] - com_reference  # waist − CoM in the reference pose (yaw 0)
         self.legs: dict[str, LegGeometry] = {}
         self.chains: dict[str, LegChain] = {}
@@ -97,7 +62,7 @@ class WaistBoundRealization:
         return cls(ctx.robot, ctx.params.arm_gain, ctx.com_reference)
 
     def base_poses(self, com: np.ndarray, com_yaw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        Rz = _yaw_rotations(com_yaw)
+        Rz = yaw_to_matrix(com_yaw)
         pos = com + Rz @ self.offset
         return pos, Rz @ self.R_base_ref
 
@@ -106,7 +71,7 @@ class WaistBoundRealization:
         base_pos, base_rot = self.base_poses(com, com_yaw)
         q = np.repeat(self.q_ref[None, :], n, axis=0)
         q[:, :3] = base_pos
-        q[:, 3:7] = _quat_vectorised(base_rot)
+        q[:, 3:7] = matrix_to_quat(base_rot)
         reach = np.empty((n, 2))
         for i, side in enumerate(SIDES):
             ft = feet.side(side)
@@ -128,7 +93,7 @@ class WaistBoundRealization:
             reach[:, i] = res_reach
         if self.arm_gain and self.robot.arm_swing is not None:
             sw = self.robot.arm_swing
-            Rz_t = np.swapaxes(_yaw_rotations(com_yaw), 1, 2)
+            Rz_t = np.swapaxes(yaw_to_matrix(com_yaw), 1, 2)
             for side in SIDES:
                 rel = feet.side(side).position[:n] - base_pos
                 ahead = np.einsum("nij,nj->ni", Rz_t, rel)[:, 0] - self.foot_ahead0[side]
@@ -176,13 +141,6 @@ def _joint_of_q(model, iq: int) -> int:
         if model.joints[j].idx_q <= iq < model.joints[j].idx_q + model.joints[j].nq:
             return j
     return 0
-
-
-def _quat_to_matrix(qxyzw: np.ndarray) -> np.ndarray:
-    import pinocchio as pin
-
-    x, y, z, w = qxyzw
-    return pin.Quaternion(w, x, y, z).toRotationMatrix()
 
 
 def reach_advice(foot: np.ndarray, base: np.ndarray, k: int) -> str:

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hwpg_cli.errors import RobotFileError
+from hwpg_cli.geometry.rotations import rpy_to_matrix
 
 #: largest difference between the centred left and right rectangles [m]
 SIDE_TOLERANCE = 0.005
@@ -73,14 +74,6 @@ def read_soles(data: dict, source: str) -> dict[str, SoleSpec]:
     return {"left": one, "right": one}
 
 
-def rpy_matrix(rpy: tuple[float, ...]) -> np.ndarray:
-    r, p, y = rpy
-    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
-    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-                     [-sp, cp * sr, cp * cr]])
-
-
 def planning_soles(soles: dict[str, SoleSpec], offsets: dict[str, tuple[float, ...]],
                    source: str) -> tuple[SoleSpec, dict[str, tuple[float, ...]]]:
     """The shared rectangle and each side's offset moved sideways to its rectangle's middle.
@@ -96,7 +89,7 @@ def planning_soles(soles: dict[str, SoleSpec], offsets: dict[str, tuple[float, .
     rects = {}
     for side, s in soles.items():
         yc = s.y_centre
-        xyz = np.array(offsets[side][:3]) + rpy_matrix(offsets[side][3:]) @ np.array([0.0, yc, 0.0])
+        xyz = np.array(offsets[side][:3]) + rpy_to_matrix(offsets[side][3:]) @ np.array([0.0, yc, 0.0])
         centred[side] = tuple(float(v) for v in xyz) + tuple(offsets[side][3:])
         rects[side] = SoleSpec(s.xmin, s.xmax, s.ymin - yc, s.ymax - yc)
     a, b = rects["left"], rects["right"]

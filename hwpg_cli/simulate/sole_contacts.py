@@ -14,10 +14,12 @@ from that link to the sole.
 
 from __future__ import annotations
 
-import math
 import xml.etree.ElementTree as ET
 
+import numpy as np
+
 from hwpg_cli.errors import RobotFileError
+from hwpg_cli.geometry.rotations import rpy_to_matrix, rpy_to_quat
 from hwpg_cli.robot.robot_file import SIDES, RobotSpec
 
 #: thickness of the sole boxes that replace the feet's collision meshes [m]
@@ -28,10 +30,8 @@ Placement = tuple[tuple[float, float, float], tuple[float, float, float, float]]
 
 def rpy_quat(rpy) -> tuple[float, float, float, float]:
     """Quaternion x, y, z, w of URDF roll-pitch-yaw (R = Rz(y)·Ry(p)·Rx(r))."""
-    r, p, y = (a / 2 for a in rpy)
-    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
-    return (sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy,
-            cr * cp * cy + sr * sp * sy)
+    x, y, z, w = (float(v) for v in rpy_to_quat(np.asarray(rpy, dtype=float)))
+    return x, y, z, w
 
 
 def kinematic_joints(root: ET.Element) -> list[ET.Element]:
@@ -143,11 +143,7 @@ def soles_only(text: str, spec: RobotSpec, feet: str) -> str:
 def _add_box(link: ET.Element, offset: tuple[float, ...], centre: tuple[float, float],
              size: tuple[float, float]) -> None:
     """A box of the sole rectangle whose bottom face is the sole plane of ``offset`` in ``link``."""
-    import numpy as np
-
-    from hwpg_cli.robot.soles import rpy_matrix
-
-    R = rpy_matrix(offset[3:])
+    R = rpy_to_matrix(offset[3:])
     p = np.array(offset[:3]) + R @ np.array([centre[0], centre[1], SOLE_BOX_THICKNESS / 2])
     col = ET.SubElement(link, "collision")
     ET.SubElement(col, "origin", xyz=" ".join(f"{v:.9g}" for v in p), rpy=" ".join(f"{v:.9g}" for v in offset[3:]))

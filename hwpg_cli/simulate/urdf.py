@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hwpg_cli.geometry.rotations import matrix_to_rpy, rpy_to_matrix
 from hwpg_cli.robot.model_files import ModelFilesNotFound, example_robot_data_dir
 from hwpg_cli.robot.model_paths import resolve_model_path
 from hwpg_cli.robot.robot_file import RobotSpec
@@ -103,26 +104,11 @@ def loadable_urdf(spec: RobotSpec, feet: str = "box", merge_fixed: bool = True
         yield out, soles
 
 
-def _rpy_matrix(rpy) -> np.ndarray:
-    r, p, y = rpy
-    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
-    return np.array([[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-                     [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-                     [-sp, cp * sr, cp * cr]])
-
-
-def _matrix_rpy(R) -> tuple[float, float, float]:
-    pitch = float(np.arctan2(-R[2, 0], np.hypot(R[0, 0], R[1, 0])))
-    if abs(np.cos(pitch)) < 1e-9:  # gimbal lock: put everything in yaw
-        return 0.0, pitch, float(np.arctan2(-R[0, 1], R[1, 1]))
-    return float(np.arctan2(R[2, 1], R[2, 2])), pitch, float(np.arctan2(R[1, 0], R[0, 0]))
-
-
 def _origin(elem) -> tuple[np.ndarray, np.ndarray]:
     o = elem.find("origin") if elem is not None else None
     xyz = np.array([float(v) for v in (o.get("xyz", "0 0 0") if o is not None else "0 0 0").split()])
     rpy = [float(v) for v in (o.get("rpy", "0 0 0") if o is not None else "0 0 0").split()]
-    return _rpy_matrix(rpy), xyz
+    return rpy_to_matrix(rpy), xyz
 
 
 def _set_origin(elem, R, p) -> None:
@@ -133,7 +119,7 @@ def _set_origin(elem, R, p) -> None:
         o = ET.Element("origin")
         elem.insert(0, o)
     o.set("xyz", " ".join(f"{v:.9g}" for v in p))
-    o.set("rpy", " ".join(f"{v:.9g}" for v in _matrix_rpy(R)))
+    o.set("rpy", " ".join(f"{v:.9g}" for v in matrix_to_rpy(R)))
 
 
 def _inertial(link):

@@ -24,6 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hwpg_cli.geometry.rotations import quat_to_matrix, quat_to_rpy
+
 FALL_HEIGHT_FRACTION = 0.20
 FALL_TILT_DEG = 30.0
 MIN_SUPPORT_FRACTION = 0.10
@@ -32,13 +34,11 @@ SLIP_CONTACT_FRACTION = 0.05
 
 def _z_axis(quat: np.ndarray) -> np.ndarray:
     """Third column of the rotation matrix of quaternions x, y, z, w (…, 4)."""
-    x, y, z, w = np.moveaxis(np.asarray(quat, float), -1, 0)
-    return np.stack([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)], axis=-1)
+    return quat_to_matrix(quat)[..., :, 2]
 
 
 def _yaw(quat: np.ndarray) -> np.ndarray:
-    x, y, z, w = np.moveaxis(np.asarray(quat, float), -1, 0)
-    return np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    return quat_to_rpy(quat)[..., 2]
 
 
 def tilt(measured_quat: np.ndarray, planned_quat: np.ndarray) -> np.ndarray:

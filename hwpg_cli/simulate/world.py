@@ -15,6 +15,7 @@ import numpy as np
 
 from hwpg_cli.core.physics import GRAVITY
 from hwpg_cli.errors import RobotFileError
+from hwpg_cli.geometry.rotations import quat_to_rpy
 from hwpg_cli.simulate.quiet import import_pybullet, native_output_silenced
 
 #: gap left between the lowest sole point and the ground when placing the robot [m]
@@ -258,13 +259,13 @@ class World:
         states = p.getLinkStates(b, self.links, physicsClientId=c)
         link_com = np.array([inertial_pos] + [s[0] for s in states])
         com = self.masses @ link_com / self.mass
-        sole_pos, sole_yaw = {}, {}
+        sole_pos, sole_orn = {}, {}
         for side, link in self.sole_links.items():
             s = states[link]
-            pos, orn = p.multiplyTransforms(s[4], s[5], *self.sole_offsets[side])
+            pos, sole_orn[side] = p.multiplyTransforms(s[4], s[5], *self.sole_offsets[side])
             sole_pos[side] = np.array(pos)
-            x, y, z, w = orn
-            sole_yaw[side] = float(np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)))
+        yaws = quat_to_rpy(np.array(list(sole_orn.values())).reshape(-1, 4))[:, 2]  # both soles in one call
+        sole_yaw = {side: float(y) for side, y in zip(sole_orn, yaws, strict=True)}
         if self._acc_steps == 0:
             self.accumulate_contacts()
         force, cop, normal = {}, {}, 0.0

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from hwpg_cli.errors import TrajectoryFileError
+from hwpg_cli.geometry.rotations import yaw_to_quat
 from hwpg_cli.io.reading import load_trajectory, optional, read, text
 
 SIDES = ("left", "right")
@@ -116,7 +117,7 @@ def _orientation(f: Any, side: str, n: int) -> np.ndarray:
     if name in f:
         return read(f, name, n, 4)
     yaw = read(f, f"feet/{side}/yaw", n) if f"feet/{side}/yaw" in f else np.zeros(n)
-    return np.column_stack([np.zeros(n), np.zeros(n), np.sin(yaw / 2), np.cos(yaw / 2)])
+    return yaw_to_quat(yaw)
 
 
 def _obstacles(f: Any) -> np.ndarray | None:

@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from hwpg_cli.geometry.rotations import rotate, yaw_to_quat
 from hwpg_cli.view.data import SIDES, ViewData
 from hwpg_cli.view.meshes import RobotVisual, box_mesh, sphere_mesh
 
@@ -70,23 +71,11 @@ def line_object(path: str, points: np.ndarray, color: int, segments: bool = Fals
     return _set_object(path, (mg.LineSegments if segments else mg.Line)(geometry, material))
 
 
-def _quat_yaw(yaw: np.ndarray) -> np.ndarray:
-    z = np.zeros_like(yaw)
-    return np.column_stack([z, z, np.sin(yaw / 2), np.cos(yaw / 2)])
-
-
-def _rotate(quat: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Rotate vectors ``v`` (..., 3) by unit quaternions ``quat`` (..., 4) x y z w."""
-    u, w = quat[..., :3], quat[..., 3:]
-    t = 2 * np.cross(u, v)
-    return v + w * t + np.cross(u, t)
-
-
 def sole_corners(data: ViewData, position: np.ndarray, quat: np.ndarray) -> np.ndarray:
     """The four corners (..., 4, 3) of the sole rectangle placed at ``position`` / ``quat``."""
     xmin, xmax, ymin, ymax = data.sole
     local = np.array([[xmin, ymin, 0], [xmax, ymin, 0], [xmax, ymax, 0], [xmin, ymax, 0]], float)
-    return position[..., None, :] + _rotate(quat[..., None, :], local)
+    return position[..., None, :] + rotate(quat[..., None, :], local)
 
 
 def footprints(data: ViewData) -> list[dict]:
@@ -96,7 +85,7 @@ def footprints(data: ViewData) -> list[dict]:
         steps = data.footsteps[data.footsteps[:, 4] == sign]
         if steps.shape[0] == 0:
             continue
-        corners = sole_corners(data, steps[:, :3], _quat_yaw(steps[:, 3])) + [0, 0, 0.002]
+        corners = sole_corners(data, steps[:, :3], yaw_to_quat(steps[:, 3])) + [0, 0, 0.002]
         base = 4 * np.arange(steps.shape[0])[:, None]
         faces = np.vstack([base + [0, 1, 2], base + [0, 2, 3]])
         out.append(mesh_object(f"/hwpg/footprints/{side}", corners.reshape(-1, 3), faces, COLORS[side], 0.35))
