@@ -56,6 +56,33 @@ def test_the_core_loads_no_strategy_and_parses_the_core_parameters_alone():
     assert r.stdout.split() == ["0.01", "0.8", "Kajita", "[]"]
 
 
+STEP_SCRIPTS = (":walkmode 5\n:stepseq 0.0 -0.095 0.0 0.8 0.1  0.2 0.19 5.0 0.8 0.1\n",
+                ":supportfoot 1\n:steps 0.2 0.0 0.0\n:arc 0.0 1.0 20.0 -1\n:lastsupport\n:finish\n")
+
+
+@pytest.mark.parametrize("script", STEP_SCRIPTS)
+def test_step_commands_parse_without_the_pipeline_or_any_strategy(script):
+    # a fresh interpreter: the language alone knows the core's step commands
+    strategies = [m for m in BUILTIN if not m.startswith("hwpg_cli.core")]
+    r = _python(
+        "import sys\n"
+        "from hwpg_cli.language.parser import parse_text\n"
+        f"st = parse_text({script!r}, 's.txt')\n"
+        "print(repr([(i.kind, i.values, i.walkmode) for i in st.steps]))\n"
+        f"print('hwpg_cli.pipeline' in sys.modules, [m for m in {strategies!r} if m in sys.modules])\n")
+    assert r.returncode == 0, r.stderr
+    parsed, loaded = r.stdout.strip().splitlines()
+    assert loaded == "False []"
+    # the same instructions as with every plugin loaded (this process has them)
+    from hwpg_cli.language.parser import parse_text
+    from hwpg_cli.plugins import load_plugins
+
+    load_plugins()
+    st = parse_text(script, "s.txt")
+    assert parsed == repr([(i.kind, i.values, i.walkmode) for i in st.steps])
+    assert len(st.steps) in (1, 4) and st.finished
+
+
 def test_a_typed_registry_builds_its_family_and_names_an_unknown_strategy():
     from hwpg_cli.com.base import COM_GENERATORS
     from hwpg_cli.core import UnknownStrategy

@@ -99,8 +99,12 @@ class ScriptState:
 
 
 def new_state(file: str, registry: CommandRegistry = REGISTRY) -> ScriptState:
-    """A fresh state holding every registered default (the core parameters' at least)."""
-    import hwpg_cli.core.parameters  # noqa: F401  (the core registers its parameters on import)
+    """A fresh state holding every registered default (the core parameters' at least).
+
+    The core's commands (its parameters, the step commands) are registered here at the latest, so
+    that a script's walk parses without the pipeline or any strategy loaded.
+    """
+    import hwpg_cli.core  # noqa: F401  (registers hwpg_cli.core.parameters and .step_commands on import)
 
     return ScriptState(file=file, values=registry.defaults())
 
