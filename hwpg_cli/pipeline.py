@@ -55,7 +55,10 @@ class PlanResult:
         zmp_reference: (rows, 2) what the CoM generator tracked.
         feet: sole trajectories (rows).
         motion: the final whole-body motion (None for a point-mass robot);
-        motion_stage1: the one realized from the stage-1 CoM (two-stage plans).
+        motion_stage1: the one realized from the stage-1 CoM (two-stage plans), kept only when
+            :class:`PatternGenerator` is asked to (``keep_stage1``: its q, v and a are 115
+            doubles a sample on Talos, and the file stores only its ZMP).
+        zmp_stage1: (rows, 2) the multibody ZMP of the stage-1 motion [m] (two-stage plans).
         timings: wall time of each stage [s].
     """
 
@@ -75,10 +78,11 @@ class PlanResult:
     motion_stage1: MultibodyMotion | None
     parameters_json: str
     timings: dict[str, float] = field(default_factory=dict)
+    zmp_stage1: np.ndarray | None = None
 
     @property
     def stages(self) -> int:
-        return 2 if self.motion_stage1 is not None else 1
+        return 2 if self.zmp_stage1 is not None else 1
 
 
 class PatternGenerator:
@@ -88,10 +92,13 @@ class PatternGenerator:
         spec: the robot file.
         state: the parsed script (after ``--set`` overrides).
         robot: an already built robot for ``spec`` (batch runs reuse it).
+        keep_stage1: keep the whole-body motion of the first stage in the result
+            (``PlanResult.motion_stage1``), not only its multibody ZMP.
     """
 
-    def __init__(self, spec: RobotSpec, state: ScriptState, robot: Any = None):
+    def __init__(self, spec: RobotSpec, state: ScriptState, robot: Any = None, keep_stage1: bool = False):
         self.spec = spec
+        self.keep_stage1 = keep_stage1
         self.state = state
         self.params = walk_parameters(state)
         self.algorithm = ALGORITHMS[self.params.algorithm]
@@ -137,19 +144,22 @@ class PatternGenerator:
             steps = stages.footsteps(self.ctx, alg)
         self.ctx = steps.ctx
         s1 = stages.stage1(steps, alg, timed=self._timed)
-        com, motion, motion1 = s1.com, None, None
+        com, motion, motion1, zmp1 = s1.com, None, None, None
         if is_multibody(self.robot):
             motion = self._realize(steps, s1.com, s1.feet, "stage 1")
             if alg.second_stage:
-                motion1 = motion
+                motion1, zmp1 = motion, motion.zmp
                 with self._timed("stage 2"):
                     com = stages.stage2(steps, s1.com, motion1)
+                motion = None  # long walks: stage 1's q, v, a are freed before stage 2's exist
+                if not self.keep_stage1:
+                    motion1 = None
                 motion = self._realize(steps, com, s1.feet, "stage 2")
         return PlanResult(
             spec=self.spec, robot=self.robot, params=p, algorithm=alg, plan=steps.plan, timeline=steps.timeline,
             time=steps.time, com=com, com_stage1=s1.com, zmp=s1.zmp, zmp_reference=com.zmp_reference, feet=s1.feet,
             motion=motion, motion_stage1=motion1, parameters_json=parameters_json(self.state),
-            timings=dict(self.timings))
+            timings=dict(self.timings), zmp_stage1=zmp1)
 
     def _realize(self, steps: stages.Footsteps, com: ComTrajectory, feet: FeetTrajectories,
                  stage: str) -> MultibodyMotion:

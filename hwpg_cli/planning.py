@@ -117,8 +117,8 @@ def summary(out: Path, r: Any, elapsed: float) -> str:
     if r.motion is not None:
         e = np.linalg.norm(r.motion.zmp - r.zmp_reference, axis=1)
         msg = f"multibody ZMP error max {e.max() * 1e3:.1f} mm, RMS {np.sqrt(np.mean(e * e)) * 1e3:.1f} mm"
-        if r.motion_stage1 is not None:
-            e1 = np.linalg.norm(r.motion_stage1.zmp - r.zmp_reference, axis=1)
+        if r.zmp_stage1 is not None:
+            e1 = np.linalg.norm(r.zmp_stage1 - r.zmp_reference, axis=1)
             msg += f" (stage 1: max {e1.max() * 1e3:.1f} mm)"
         parts.append(msg)
     parts.append(f"planned and written in {elapsed:.2f} s ({duration / elapsed:.0f}x real time)")

@@ -100,7 +100,9 @@ def test_a_joint_the_recursion_does_not_know_is_refused():
 def test_planned_walks_match_pinocchio(script):
     load_plugins()
     spec = load_robot_spec("talos")
-    result = PatternGenerator(spec, parse_text((ROOT / "commands" / script).read_text(), script)).run()
+    result = PatternGenerator(spec, parse_text((ROOT / "commands" / script).read_text(), script),
+                              keep_stage1=True).run()
+    assert result.zmp_stage1 is result.motion_stage1.zmp
     for motion in (result.motion_stage1, result.motion):
         ref_zmp, ref_com = pinocchio_zmp(result.robot.model, motion.posture.q, motion.v, motion.a)
         np.testing.assert_allclose(motion.zmp, ref_zmp, rtol=0, atol=1e-9)

@@ -110,8 +110,8 @@ def plan_datasets(result: PlanResult) -> dict[str, Dataset]:
         ds["joints/limits/upper"] = Dataset(model.upperPositionLimit[7:], "rad", "")
         ds["joints/limits/velocity"] = Dataset(model.velocityLimit[6:], "rad/s", "")
         ds["joints/limits/effort"] = Dataset(model.effortLimit[6:], "N.m", "")
-        if result.motion_stage1 is not None:
-            ds["zmp/multibody_stage1"] = Dataset(result.motion_stage1.zmp, "m", "world")
+        if result.zmp_stage1 is not None:
+            ds["zmp/multibody_stage1"] = Dataset(result.zmp_stage1, "m", "world")
     return ds
 
 

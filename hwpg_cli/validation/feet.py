@@ -104,10 +104,13 @@ def check_feet_tracking(ctx: CheckContext) -> CheckResult:
     except ModelUnavailable as exc:
         return CheckResult.skipped(TRACK, TRACK_TITLE, str(exc))
     local = _local_corners(ctx)
-    err = np.empty((ctx.n, 2))
+    err = np.zeros((ctx.n, 2))
     for i, side in enumerate(SIDES):
-        fk = world_corners(kin.sole_position[side], kin.sole_rotation[side], local)
-        err[:, i] = np.linalg.norm(fk - _corners(ctx, side), axis=2).max(axis=1)
+        f = ctx.foot(side)
+        for c in range(local.shape[0]):  # corner by corner: no (N, corners, 3) temporaries on long walks
+            fk = world_corners(kin.sole_position[side], kin.sole_rotation[side], local[c:c + 1])
+            np.maximum(err[:, i], np.linalg.norm(fk - world_corners(f.position, f.rotation, local[c:c + 1]),
+                                                 axis=2)[:, 0], out=err[:, i])
     k, s, worst = _worst(err, largest=True)
     thr = ctx.thresholds.feet_tracking
     msg = (f"forward kinematics of /joints/q puts a {SIDES[s]} sole corner {worst * 1e3:.3g} mm from /feet "

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from dataclasses import dataclass
+
 import numpy as np
 
 from hwpg_cli.validation.base import register_check
@@ -22,6 +25,36 @@ def _names(ctx: CheckContext, count: int, offset: int) -> list[str]:
     return names if len(names) == count else [f"{'q' if offset == 7 else 'v'}[{offset + i}]" for i in range(count)]
 
 
+@dataclass(frozen=True, eq=False)
+class _Columns:
+    """A per-sample quantity of every joint, reduced column by column (one joint at a time, so
+    that a long walk needs no (N, joints) temporary): per joint its minimum [units], the sample
+    of it, and the per-sample minimum over the joints."""
+
+    low: np.ndarray
+    at: np.ndarray
+    per_sample: np.ndarray
+
+    @classmethod
+    def of(cls, n: int, columns: Iterator[np.ndarray | None]) -> _Columns:
+        per_sample, low, at = np.full(n, np.inf), [], []
+        for x in columns:
+            k = 0 if x is None else int(np.argmin(x))
+            low.append(np.inf if x is None else float(x[k]))
+            at.append(k)
+            if x is not None:
+                np.minimum(per_sample, x, out=per_sample)
+        return cls(np.array(low, dtype=float), np.array(at, dtype=int), per_sample)
+
+    def worst(self, among: np.ndarray | None = None) -> tuple[int, int]:
+        """(sample, joint) of the smallest value (of the joints ``among``), the first in (sample,
+        joint) order as numpy's argmin of the whole (N, joints) array."""
+        low = self.low if among is None else np.where(among, self.low, np.inf)
+        ties = np.flatnonzero(low == low.min())
+        j = int(ties[np.argmin(self.at[ties])])
+        return int(self.at[j]), j
+
+
 @register_check(POS, POS_TITLE)
 def check_joint_limits(ctx: CheckContext) -> CheckResult:
     if not ctx.multibody:
@@ -34,34 +67,41 @@ def check_joint_limits(ctx: CheckContext) -> CheckResult:
     names = _names(ctx, q.shape[1], 7)
     bounded_lo = np.isfinite(lo) & (np.abs(lo) < UNBOUNDED)
     bounded_up = np.isfinite(up) & (np.abs(up) < UNBOUNDED)
-    margin = np.minimum(np.where(bounded_lo, q - lo, np.inf), np.where(bounded_up, up - q, np.inf))  # (N, nj)
-    tol = ctx.thresholds.joint_position_tolerance
-    if not np.isfinite(margin).any():
+    if not (bounded_lo | bounded_up).any():
         return CheckResult.skipped(POS, POS_TITLE, "no joint has a position limit")
-    per_sample = margin.min(axis=1)
-    k, j = np.unravel_index(int(np.argmin(margin)), margin.shape)
-    worst = float(margin[k, j])
+    margins = _Columns.of(q.shape[0], (_margin(q[:, i], lo[i] if bounded_lo[i] else None,
+                                               up[i] if bounded_up[i] else None) for i in range(q.shape[1])))
+    tol = ctx.thresholds.joint_position_tolerance
+    k, j = margins.worst()
+    worst = float(margins.low[j])
     moving = (q.max(axis=0) - q.min(axis=0)) > STILL
-    at_limit = [names[i] for i in np.flatnonzero(~moving & (margin.min(axis=0) <= tol))]
+    at_limit = [names[i] for i in np.flatnonzero(~moving & (margins.low <= tol))]
     side = "lower" if bounded_lo[j] and q[k, j] - lo[j] <= up[j] - q[k, j] else "upper"
     if worst < -tol:
         msg = (f"{names[j]} {-worst:.4g} rad beyond its {side} limit at t = {ctx.at(int(k)):.3f} s "
                f"({q[k, j]:.4f} rad, limits [{lo[j]:.4f}, {up[j]:.4f}])")
-        n_bad = int((margin < -tol).any(axis=0).sum())
+        n_bad = int((margins.low < -tol).sum())
         if n_bad > 1:
             msg += f"; {n_bad} joints beyond a limit"
     else:
         msg = f"worst margin {worst:.4g} rad ({names[j]}, {side} limit, t = {ctx.at(int(k)):.3f} s)"
         if moving.any():
-            mm = np.where(moving[None, :], margin, np.inf)
-            km, jm = np.unravel_index(int(np.argmin(mm)), mm.shape)
+            km, jm = margins.worst(moving)
             if jm != j:
-                msg += f"; of the moving joints {names[jm]} {mm[km, jm]:.4f} rad at t = {ctx.at(int(km)):.3f} s"
+                msg += (f"; of the moving joints {names[jm]} {margins.low[jm]:.4f} rad at "
+                        f"t = {ctx.at(int(km)):.3f} s")
     if at_limit:
         msg += f"; on a limit and still, as in the reference pose: {', '.join(at_limit)}"
     return CheckResult.measured(POS, POS_TITLE, value=worst, units="rad", comparison=">=", threshold=-tol,
-                                time=ctx.at(int(k)), message=msg, series=per_sample,
+                                time=ctx.at(int(k)), message=msg, series=margins.per_sample,
                                 quantity="smallest distance of a joint to its position limit (< 0 beyond it)")
+
+
+def _margin(q: np.ndarray, lo: float | None, up: float | None) -> np.ndarray | None:
+    """(N,) distance of one joint's positions to its nearer limit [rad] (None: no limit)."""
+    if lo is None:
+        return None if up is None else up - q
+    return q - lo if up is None else np.minimum(q - lo, up - q)
 
 
 @register_check(VEL, VEL_TITLE)
@@ -70,25 +110,26 @@ def check_joint_velocities(ctx: CheckContext) -> CheckResult:
         return CheckResult.skipped(VEL, VEL_TITLE, "point-mass plan: no joints")
     if not ctx.has("joints/v", "joints/limits/velocity"):
         return CheckResult.skipped(VEL, VEL_TITLE, "the file has no /joints/v or /joints/limits/velocity")
-    v = np.abs(np.asarray(ctx["joints/v"], dtype=float)[:, 6:])
+    v = np.asarray(ctx["joints/v"], dtype=float)[:, 6:]
     vmax = np.asarray(ctx["joints/limits/velocity"], dtype=float)
     bounded = np.isfinite(vmax) & (vmax > 0) & (vmax < UNBOUNDED)
     if not bounded.any():
         return CheckResult.skipped(VEL, VEL_TITLE, "no joint has a velocity limit")
     names = _names(ctx, v.shape[1], 6)
-    margin = np.where(bounded[None, :], vmax[None, :] - v, np.inf)
-    ratio = np.where(bounded[None, :], v / np.where(bounded, vmax, 1.0)[None, :], 0.0)
-    k, j = np.unravel_index(int(np.argmin(margin)), margin.shape)
-    kr, jr = np.unravel_index(int(np.argmax(ratio)), ratio.shape)
+    cols = range(v.shape[1])
+    margins = _Columns.of(v.shape[0], (vmax[i] - np.abs(v[:, i]) if bounded[i] else None for i in cols))
+    ratios = _Columns.of(v.shape[0], (-(np.abs(v[:, i]) / vmax[i]) if bounded[i] else None for i in cols))
+    k, j = margins.worst()
+    kr, jr = ratios.worst(bounded)
     thr = ctx.thresholds.joint_velocity_margin
-    worst = float(margin[k, j])
-    msg = (f"highest {ratio[kr, jr] * 100:.0f} % of a limit: {names[jr]} {v[kr, jr]:.3f} rad/s "
+    worst = float(margins.low[j])
+    msg = (f"highest {-ratios.low[jr] * 100:.0f} % of a limit: {names[jr]} {abs(v[kr, jr]):.3f} rad/s "
            f"(limit {vmax[jr]:g}) at t = {ctx.at(int(kr)):.3f} s")
     if worst < thr:
-        n_bad = int((margin < thr).any(axis=0).sum())
-        msg = (f"{names[j]} {v[k, j]:.3f} rad/s over its limit {vmax[j]:g} rad/s (by {v[k, j] - vmax[j]:.3f} "
-               f"rad/s) at t = {ctx.at(int(k)):.3f} s") + (
+        n_bad = int((margins.low < thr).sum())
+        msg = (f"{names[j]} {abs(v[k, j]):.3f} rad/s over its limit {vmax[j]:g} rad/s (by "
+               f"{abs(v[k, j]) - vmax[j]:.3f} rad/s) at t = {ctx.at(int(k)):.3f} s") + (
             f"; {n_bad} joints over a limit" if n_bad > 1 else "")
     return CheckResult.measured(VEL, VEL_TITLE, value=worst, units="rad/s", comparison=">=", threshold=thr,
-                                time=ctx.at(int(k)), message=msg, series=margin.min(axis=1),
+                                time=ctx.at(int(k)), message=msg, series=margins.per_sample,
                                 quantity="smallest velocity limit minus |joint velocity| (< 0 over the limit)")

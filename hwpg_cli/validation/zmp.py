@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hwpg_cli.dynamics.batched import chunks
-from hwpg_cli.geometry.polygons import convex_hull, signed_distance
+from hwpg_cli.geometry.polygons import HULL_DECIMALS, HULL_TOLERANCE, convex_hull, signed_distance
 from hwpg_cli.robot.robot_file import SIDES
 from hwpg_cli.validation.base import register_check
 from hwpg_cli.validation.context import CheckContext
@@ -44,13 +44,7 @@ def support_margins(ctx: CheckContext, zmps: list[np.ndarray]) -> list[np.ndarra
     corners = np.concatenate([p[0][:, :, :2] for p in parts], axis=1)  # (N, P, 2)
     mask = np.concatenate([p[1] & ctx.foot(s).contact[:, None] for s, p in zip(SIDES, parts)], axis=1)
     out = [np.full(ctx.n, np.nan) for _ in zmps]
-    # a new polygon wherever the contacts or a corner in contact change
-    key = np.where(mask[..., None], corners, np.nan)
-    change = np.ones(ctx.n, dtype=bool)
-    if ctx.n > 1:
-        diff = ~np.all((key[1:] == key[:-1]) | (np.isnan(key[1:]) & np.isnan(key[:-1])), axis=(1, 2))
-        change[1:] = diff
-    starts = np.flatnonzero(change)
+    starts = np.flatnonzero(_changes(corners, mask))
     ends = np.append(starts[1:], ctx.n)
     hulls = {i: _hull(corners[a][mask[a]]) for i, a in enumerate(starts) if mask[a].any()}
     polygons = [i for i, h in hulls.items() if h.shape[0] >= 3]
@@ -67,14 +61,27 @@ def support_margins(ctx: CheckContext, zmps: list[np.ndarray]) -> list[np.ndarra
     return out
 
 
+def _changes(corners: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """(N,) bool: a new polygon starts at the sample (the contacts or a corner in contact
+    changed), in chunks (bounded temporaries on long walks)."""
+    change = np.ones(corners.shape[0], dtype=bool)
+    for c in chunks(corners.shape[0] - 1, _CHUNK):
+        a, b = slice(c.start, c.stop), slice(c.start + 1, c.stop + 1)
+        key0 = np.where(mask[a, :, None], corners[a], np.nan)
+        key1 = np.where(mask[b, :, None], corners[b], np.nan)
+        change[b] = ~np.all((key1 == key0) | (np.isnan(key1) & np.isnan(key0)), axis=(1, 2))
+    return change
+
+
 def _hull(points: np.ndarray) -> np.ndarray:
     """The convex hull of a support phase's points: four points turning left at every corner
     (one sole's rectangle) are their own hull, in the same counter-clockwise order (the same
-    edges as :func:`convex_hull`'s)."""
+    edges as :func:`convex_hull`'s, which rounds the points alike)."""
     if points.shape[0] == 4:
-        E = np.roll(points, -1, axis=0) - points
-        if (E[:, 0] * np.roll(E[:, 1], -1) - E[:, 1] * np.roll(E[:, 0], -1) > 0.0).all():
-            return points
+        pts = np.round(points, HULL_DECIMALS)
+        E = np.roll(pts, -1, axis=0) - pts
+        if (E[:, 0] * np.roll(E[:, 1], -1) - E[:, 1] * np.roll(E[:, 0], -1) > HULL_TOLERANCE).all():
+            return pts
     return convex_hull(points)
 
 
