@@ -10,10 +10,12 @@ polygons, matrices, every QP, the exact integration of the jerk) is timed once c
 module imported and every matrix built for the first time, the figure the paper's 5 minutes
 compare with — and then ``--repeat`` times warm in the same process (best time). Columns:
 
-- QP stage cold / warm [ms]; per QP [µs] (warm time / number of QP solves, both axes counted);
-- iterations per QP; QPs that needed the coupled (x and y together) form;
+- QP stage cold / warm [ms], wall time and the process's CPU time (the figure a shared machine's load
+  disturbs least); per QP [µs] (warm wall time / number of QP solves, both axes counted);
+- iterations per QP (— where qpsolvers does not report them; banded: rows added or dropped after the
+  warm start); QPs that needed the coupled (x and y together) form;
 - the worst distance of the planned ZMP outside its polygon over every control sample [m];
-- the largest CoM difference to the first plan of the same form (daqp receding, piqp whole) [mm].
+- the largest CoM difference to the first plan of the same form (daqp receding, banded whole) [mm].
 
 The generic receding backends solve the very QP of the structured daqp backend written plainly
 (x and y together, every polygon edge a row, rebuilt for every QP): they show what the structure
@@ -67,32 +69,33 @@ def child(horizon: str, solver: str, repeat: int, robot: str) -> dict:
         from hwpg_cli.com.pbw.walk import PRIMAL_TOL
 
         register_backend(Backend("daqp-cold", "receding", ("daqp", "qpsolvers"), "",
-                                 generic_receding("daqp-cold", "daqp", primal_tol=PRIMAL_TOL)))
+                                 generic_receding("daqp-cold", "daqp", warm=False, primal_tol=PRIMAL_TOL)))
     parse_override(f"setpbwparameters=HORIZON,{horizon},SOLVER,{solver}", 1, state)
     spec = load_robot_spec(robot)
     pg = PatternGenerator(spec, state)
     ctx = pg.ctx
     steps = stages.footsteps(ctx, pg.algorithm)
     refs = stages.references(steps, pg.algorithm)
-    times, out = [], None
-    t_import = 0.0
-    t0 = time.perf_counter()
+    times, cpus, out = [], [], None
+    t0, c0 = time.perf_counter(), time.process_time()
     __import__(MODULE.get(solver, solver))
-    t_import = time.perf_counter() - t0
+    t_import, c_import = time.perf_counter() - t0, time.process_time() - c0
     for _ in range(1 + repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         try:
             s1 = stages.stage1(steps, pg.algorithm, refs)
         except Exception as exc:  # a solver that fails is a result too
             return {"error": str(exc).splitlines()[0][:160]}
         com = s1.com
         times.append(time.perf_counter() - t0)
+        cpus.append(time.process_time() - c0)
         out = com
         if times[0] > 2.0:  # a slow solver: its cold time says enough
             break
     st = out.stats
     margin = out.extra["pbw/margin"][0]
     return {"cold": times[0] + t_import, "import": t_import, "warm": min(times[1:]) if len(times) > 1 else times[0],
+            "cold_cpu": cpus[0] + c_import, "warm_cpu": min(cpus[1:]) if len(cpus) > 1 else cpus[0],
             "qps": st.qps, "coupled": st.coupled, "iterations": st.iterations, "fallback": st.fallback_from,
             "outside": float(max(0.0, -margin.min())), "com": out.position[:, :2].tolist()}
 
@@ -118,7 +121,8 @@ def main() -> None:
         env["OPENBLAS_NUM_THREADS"] = env["OMP_NUM_THREADS"] = str(a.threads)
     print(f"PBW QP stage, {SCRIPT.relative_to(ROOT)} on {a.robot} (6 steps, T = 0.01 s, N = 150), "
           f"one fresh process per solver{', OPENBLAS_NUM_THREADS=' + str(a.threads) if a.threads else ''}\n")
-    head = (f"| {'solver':<34} | {'form':<8} | {'cold [ms]':>9} | {'warm [ms]':>9} | {'QPs':>5} | "
+    head = (f"| {'solver':<34} | {'form':<8} | {'cold [ms]':>9} | {'CPU [ms]':>8} | {'warm [ms]':>9} | "
+            f"{'CPU [ms]':>8} | {'QPs':>5} | "
             f"{'per QP [µs]':>11} | {'it/QP':>5} | {'coupled':>7} | {'outside [m]':>11} | {'ΔCoM [mm]':>9} |")
     print(head)
     print("|" + "|".join("-" * (len(c)) for c in head.split("|")[1:-1]) + "|")
@@ -143,7 +147,8 @@ def main() -> None:
         ref.setdefault(horizon, com)
         dcom = float(np.abs(com - ref[horizon]).max()) * 1e3
         its = "—" if d["iterations"] is None else f"{d['iterations'] / d['qps']:.2f}"  # qpsolvers: not reported
-        print(f"| {label:<34} | {horizon:<8} | {d['cold'] * 1e3:9.1f} | {d['warm'] * 1e3:9.1f} | {d['qps']:5d} | "
+        print(f"| {label:<34} | {horizon:<8} | {d['cold'] * 1e3:9.1f} | {d['cold_cpu'] * 1e3:8.1f} | "
+              f"{d['warm'] * 1e3:9.1f} | {d['warm_cpu'] * 1e3:8.1f} | {d['qps']:5d} | "
               f"{d['warm'] / d['qps'] * 1e6:11.1f} | {its:>5} | {d['coupled']:7d} | "
               f"{d['outside']:11.1e} | {dcom:9.3f} |", flush=True)
 

@@ -96,9 +96,9 @@ class BandedQP:
         """g_i·w − b_i for every row (≤ 0: satisfied)."""
         out = np.empty(self.b.size)
         ne = self.ne
-        for i in range(ne):
-            ax = int(self.normal[i, 1])  # a rest row's direction is an axis
-            out[i] = self.rest_w[i] @ w[ax * self.M + self.rest_idx[i]]
+        # a rest row's direction is an axis: x rows read w[:M], y rows w[M:]
+        rest = self.rest_idx + self.M * self.normal[:ne, 1:2].astype(np.int64)
+        out[:ne] = np.einsum("ij,ij->i", self.rest_w, w[rest])
         zx, zy = self.zmp(w)
         kb, ks, nx, ny = self._rows
         g = ne + 4 * self.nbox

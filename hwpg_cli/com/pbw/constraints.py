@@ -22,6 +22,7 @@ except for that slab, which is what :mod:`hwpg_cli.com.pbw.receding_daqp` exploi
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -115,14 +116,20 @@ class SupportPolygons:
 
     def violation(self, zmp: np.ndarray, start: int = 0) -> np.ndarray:
         """Per sample, how far (m) the ZMP (k, 2) of samples start, start+1, … is outside its polygon."""
-        k = zmp.shape[0]
-        idx = self.extended(start + k)[start:]
-        out = np.empty(k)
-        for i, poly in enumerate(self.polygons):
-            sel = idx == i
-            if sel.any():
-                out[sel] = poly.violation(zmp[sel])
-        return out
+        idx = self.extended(start + zmp.shape[0])[start:]
+        normals, offsets = self._edges
+        n, b = normals[idx], offsets[idx]  # (k, E, 2), (k, E); padding edges: offset +inf
+        return (n[:, :, 0] * zmp[:, :1] + n[:, :, 1] * zmp[:, 1:] - b).max(axis=1)
+
+    @functools.cached_property
+    def _edges(self) -> tuple[np.ndarray, np.ndarray]:
+        """(P, E, 2) every polygon's edge normals and (P, E) offsets, padded with zero normals and +inf offsets."""
+        E = max(p.normals.shape[0] for p in self.polygons)
+        normals = np.zeros((len(self.polygons), E, 2))
+        offsets = np.full((len(self.polygons), E), np.inf)
+        for i, p in enumerate(self.polygons):
+            normals[i, : p.normals.shape[0]], offsets[i, : p.offsets.shape[0]] = p.normals, p.offsets
+        return normals, offsets
 
     def directions(self) -> np.ndarray:
         """The distinct edge directions that are not axes, as unit normals (d, 2), angle in (0, π)."""

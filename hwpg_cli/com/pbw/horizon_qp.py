@@ -100,9 +100,10 @@ def first_infeasible_sample(walk: Walk, k: int, x: np.ndarray) -> int | None:
 
 
 
-def generic_receding(name: str, solver: str, **options: Any) -> Callable[[Walk], tuple[np.ndarray, SolveStats]]:
+def generic_receding(name: str, solver: str, warm: bool = True,
+                     **options: Any) -> Callable[[Walk], tuple[np.ndarray, SolveStats]]:
     """The receding horizon with every QP given to ``qpsolvers.solve_qp(..., solver=solver)``, warm started
-    from the previous QP's answer where the solver takes one (a comparison: it rebuilds every QP)."""
+    (``warm``) from the previous QP's answer where the solver takes one (a comparison: it rebuilds every QP)."""
     def run(walk: Walk) -> tuple[np.ndarray, SolveStats]:
         import qpsolvers
 
@@ -116,7 +117,7 @@ def generic_receding(name: str, solver: str, **options: Any) -> Callable[[Walk],
             H, f, G, hi, Aeq, beq = coupled_qp(walk, k, x)
             eq = Aeq.shape[0] > 0
             z = qpsolvers.solve_qp(H, f, G, hi, Aeq if eq else None, beq if eq else None, solver=solver,
-                                   initvals=z, **options)
+                                   initvals=z if warm else None, **options)
             if z is None:
                 raise _failed(walk, k, x, name)
             for a in range(2):
