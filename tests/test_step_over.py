@@ -252,3 +252,32 @@ def test_the_replay_does_not_fall(stepped, tmp_path):
     assert r.returncode == 0, r.stdout + r.stderr
     with h5py.File(tmp_path / "sim.h5", "r") as f:
         assert not f["simulation"].attrs["fell"]
+
+
+def test_step_over_posture_is_a_function_of_its_arguments():
+    # the waist yaw travels as data (no per-call state on the realizer): realizing one walk, then
+    # another, then the first again gives the first posture bit for bit, and leaves the realizer as it was
+    from hwpg_cli.core import stages
+    from hwpg_cli.language.parser import parse_text
+    from hwpg_cli.pipeline import PatternGenerator
+    from hwpg_cli.posture.base import POSTURE_REALIZERS
+    from hwpg_cli.posture.step_over import NAME, StepOverUpperBody
+    from hwpg_cli.robot.robot_file import load_robot_spec
+
+    pg = PatternGenerator(load_robot_spec("talos"), parse_text((ROOT / STEP15).read_text(), "s.txt"))
+    steps = stages.footsteps(pg.ctx, pg.algorithm)
+    s1 = stages.stage1(steps, pg.algorithm)
+    realizer = POSTURE_REALIZERS.create(NAME, steps.ctx)
+    assert isinstance(realizer, StepOverUpperBody)
+    before = dict(vars(realizer))
+    arrays = {k: v.copy() for k, v in before.items() if isinstance(v, np.ndarray)}
+    first = stages.realization(steps, s1.com, s1.feet, realizer).q
+    lowered = s1.com.position - [0.0, 0.0, 0.01]
+    other = realizer.realize(lowered, s1.com.yaw, s1.feet, steps.time).q
+    again = stages.realization(steps, s1.com, s1.feet, realizer).q
+    assert np.array_equal(first, again) and not np.array_equal(first, other)
+    assert vars(realizer) == {k: before[k] for k in vars(realizer)} and vars(realizer).keys() == before.keys()
+    assert all(np.array_equal(getattr(realizer, k), v) for k, v in arrays.items())
+    # the waist really turned: the base yaw differs from the CoM yaw over the obstacle
+    base_yaw = 2 * np.arctan2(first[:, 5], first[:, 6])
+    assert np.max(np.abs(base_yaw - s1.com.yaw)) > np.radians(10)

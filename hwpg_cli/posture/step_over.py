@@ -107,19 +107,12 @@ class StepOverUpperBody(WaistBoundRealization):
         self.obstacle = obstacle
         self.waist_yaw = waist_yaw
         self.torso_yaw = torso_yaw_joint(robot)
-        self._psi: np.ndarray | None = None
 
     @classmethod
     def from_context(cls, ctx) -> StepOverUpperBody:
         state = ctx.state
         return cls(ctx.robot, ctx.params.arm_gain, ctx.com_reference, obstacle_from_state(state),
                    math.radians(float(state.values.get("stepoverwaistyaw", WAIST_YAW_DEFAULT))))
-
-    def base_poses(self, com: np.ndarray, com_yaw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        pos, rot = super().base_poses(com, com_yaw)
-        if self._psi is not None:
-            rot = yaw_to_matrix(self._psi[: com.shape[0]]) @ rot
-        return pos, rot
 
     def moving_joints(self) -> list[int]:
         idx = super().moving_joints()
@@ -150,13 +143,9 @@ class StepOverUpperBody(WaistBoundRealization):
             q[:, i] += dq / max(1.0, float(need.max(initial=0.0)))
 
     def realize(self, com: np.ndarray, com_yaw: np.ndarray, feet: FeetTrajectories, time: np.ndarray) -> Posture:
-        n = com.shape[0]
-        psi = waist_yaw_profile(feet, self.obstacle, n, self.waist_yaw)
-        self._psi = psi
-        try:
-            posture = super().realize(com, com_yaw, feet, time)
-        finally:
-            self._psi = None
+        psi = waist_yaw_profile(feet, self.obstacle, com.shape[0], self.waist_yaw)
+        pos, rot = self.base_poses(com, com_yaw)
+        posture = self.realize_at(pos, yaw_to_matrix(psi) @ rot, com_yaw, feet, time)  # the waist yawed by psi
         q = posture.q.copy()  # (the realized posture stays as it was)
         if self.torso_yaw is not None:
             q[:, self.torso_yaw] = self.q_ref[self.torso_yaw] - psi

@@ -67,8 +67,13 @@ class WaistBoundRealization:
         return pos, Rz @ self.R_base_ref
 
     def realize(self, com: np.ndarray, com_yaw: np.ndarray, feet: FeetTrajectories, time: np.ndarray) -> Posture:
-        n = com.shape[0]
-        base_pos, base_rot = self.base_poses(com, com_yaw)
+        return self.realize_at(*self.base_poses(com, com_yaw), com_yaw, feet, time)
+
+    def realize_at(self, base_pos: np.ndarray, base_rot: np.ndarray, com_yaw: np.ndarray, feet: FeetTrajectories,
+                   time: np.ndarray) -> Posture:
+        """The posture with the waist at (n, 3) ``base_pos`` [m] and (n, 3, 3) ``base_rot``, ``com_yaw`` [rad]
+        the walking direction (the arm swing's frame)."""
+        n = base_pos.shape[0]
         q = np.repeat(self.q_ref[None, :], n, axis=0)
         q[:, :3] = base_pos
         q[:, 3:7] = matrix_to_quat(base_rot)
