@@ -20,6 +20,7 @@ import numpy as np
 from hwpg_cli.errors import BadInput, TrajectoryFileError
 from hwpg_cli.geometry.rotations import quat_to_rpy
 from hwpg_cli.io.atomic import atomic_outputs, write_bytes
+from hwpg_cli.io.reading import text as attr_text
 
 TIME_FORMAT = "%.6f"  # [s]: µs resolution
 VALUE_FORMAT = "%.10f"  # [rad] or [m]
@@ -85,7 +86,7 @@ def hrpsys_tables(f, *, optionaldata: bool = True, limbs: Sequence[str] = DEFAUL
     if np.any(np.diff(printed) <= 0):
         raise BadInput(f"{path}: the control period is below the {TIME_FORMAT} resolution of the time column")
     q = np.asarray(f["joints/q"][()], dtype=float)
-    names = [n.decode() if isinstance(n, bytes) else str(n) for n in f["joints"].attrs.get("joint_names", [])]
+    names = [attr_text(n) for n in f["joints"].attrs.get("joint_names", [])]
     actuated = names[1:] if len(names) == q.shape[1] - 6 else [f"q{i}" for i in range(7, q.shape[1])]
     zmp = np.asarray(f["zmp/target_waist"][()], dtype=float)
     out = {

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hwpg_cli.io.reading import text
 from hwpg_cli.plot.style import legend, shade_support, support_phases, suptitle
 
 #: joints drawn in the velocity panel (the closest to a limit)
@@ -37,10 +38,6 @@ class ValidationSeries:
     names: tuple[str, ...]
 
 
-def _text(x) -> str:
-    return x.decode() if isinstance(x, bytes) else str(x)
-
-
 def read_series(path) -> ValidationSeries:
     """Read the margins of ``path`` (an hwpg trajectory file)."""
     import h5py
@@ -50,12 +47,12 @@ def read_series(path) -> ValidationSeries:
         if "validation/zmp_support" in f:
             ds = f["validation/zmp_support"]
             margin, thr = np.asarray(ds[()], dtype=float), float(ds.attrs.get("threshold", 0.0))
-            source = _text(f["validation"].attrs.get("zmp_source", ""))
+            source = text(f["validation"].attrs.get("zmp_source", ""))
         ratio, names = None, tuple[str, ...]()
         if "joints/v" in f and "joints/limits/velocity" in f:
             v = np.abs(np.asarray(f["joints/v"][()], dtype=float)[:, 6:])
             vmax = np.asarray(f["joints/limits/velocity"][()], dtype=float)
-            all_names = [_text(n) for n in f["joints"].attrs.get("joint_names", [])][1:]
+            all_names = [text(n) for n in f["joints"].attrs.get("joint_names", [])][1:]
             bounded = np.isfinite(vmax) & (vmax > 0) & (vmax < 1e6)
             if bounded.any() and v.shape[1] == vmax.shape[0]:
                 ratio = v[:, bounded] / vmax[bounded]
