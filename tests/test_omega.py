@@ -138,3 +138,24 @@ def test_single_support_too_short_for_the_legs_exits_3_naming_the_joint(tmp_path
         j = names.index(joint)
         assert np.abs(f["joints/v"][()][:, 6 + j]).max() == pytest.approx(value, abs=1e-3)
         assert f["joints/limits/velocity"][j] == pytest.approx(limit)
+
+
+def test_omega_within_the_reference_range_but_past_the_swinging_ankle_is_refused_at_the_command(talos, tmp_path):
+    # :omega 45 is inside the ankle's 49.3 deg from the reference pose and slow enough at Tss 2.4 s, but in
+    # the swings the ankle also follows the leg (about ±0.35 rad on Talos with flat feet): past its limit
+    _, lower, upper, ref, v = _ankle(talos)
+    assert math.radians(45) < min(upper - ref, ref - lower)  # the reference-pose range lets it through
+    assert math.radians(45) < PITCH_SHARE * v * 2.4 / (4 * PEAK)  # and so does the velocity share
+    script, line = _script(tmp_path, 45, tss=2.4)
+    r = run_hwpg("plan", script, "-o", tmp_path / "w.h5")
+    assert r.returncode == 3, r.stderr
+    m = re.match(rf"^\S*w\.txt:{line}:\d+: error: :omega 45 turns (leg_(left|right)_5_joint) past its (lower|upper) "
+                 r"limit .*\(expected \|:omega\| <= ([\d.]+) with these steps\)$", r.stderr.strip())
+    assert m, r.stderr
+    assert not (tmp_path / "w.h5").exists()
+    # the largest |:omega| it offers plans, every check passing (joint limits included)
+    offered = float(m.group(4))
+    assert 10.0 < offered < 45.0
+    script, _ = _script(tmp_path, offered, tss=2.4)
+    r = run_hwpg("plan", script, "-o", tmp_path / "w.h5")
+    assert r.returncode == 0, r.stderr

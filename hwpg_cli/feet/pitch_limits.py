@@ -16,6 +16,13 @@ Its fastest rate is ``1.875·ω/D = 7.5·ω/Tss``; it must stay within
 leg's own motion, which turns the shank), so the limit gives the shortest
 single support for an ``ω`` (:func:`shortest_single_support`), and a shorter
 one is refused before planning, located at ``:omega`` (exit 3).
+
+The range from the reference pose is only necessary: in a walk the ankle pitch
+also follows the leg's own motion (on Talos's listing 1 it swings −0.38…+0.31
+rad about the reference with flat feet), and the foot's pitch adds to it. So
+the realized posture's ankles are checked too (:func:`omega_refusal`): an ankle
+pitch past its limit while ``:omega`` turns the foot is refused located at
+``:omega`` (exit 3), with the largest ``|ω|`` these steps allow.
 """
 
 from __future__ import annotations
@@ -26,6 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hwpg_cli.errors import EXIT_REJECTED, ScriptError
+from hwpg_cli.language.tokens import Location
 
 #: largest angle between a joint's axis and the sole's y axis for it to be the ankle pitch [rad]
 AXIS_TOLERANCE = math.radians(10.0)
@@ -47,7 +55,8 @@ class AnklePitch:
 
     Attributes:
         joint: its name; lower, upper: position limits [rad]; reference: its value in the
-        reference pose [rad]; velocity: velocity limit [rad/s] (inf: none).
+        reference pose [rad]; velocity: velocity limit [rad/s] (inf: none); sign: +1 if the
+        joint turns the foot the way a positive foot pitch does (its axis along the sole's +y), else −1.
     """
 
     joint: str
@@ -55,6 +64,7 @@ class AnklePitch:
     upper: float
     reference: float
     velocity: float
+    sign: float = 1.0
 
     @property
     def range(self) -> float:
@@ -86,7 +96,7 @@ def ankle_pitches(robot) -> list[AnklePitch]:
                 v = float(model.velocityLimit[joint.idx_v])
                 out.append(AnklePitch(name, float(model.lowerPositionLimit[joint.idx_q]),
                                       float(model.upperPositionLimit[joint.idx_q]), float(q[joint.idx_q]),
-                                      v if v > 0 else math.inf))
+                                      v if v > 0 else math.inf, 1.0 if float(w @ sole_y) > 0 else -1.0))
                 break
     return out
 
@@ -130,6 +140,51 @@ def check_omega(omega_deg: float, tss_values: list[float], ankles: list[AnklePit
                               f"{4 * PEAK * w / tss:.2f} rad/s, more than {PITCH_SHARE:.0%} of the limit (expected "
                               f"|:omega| <= {math.degrees(w_max):.1f} at this single support, or a single support "
                               f"of at least {need:.3f} s)", file=where.file, line=where.line, col=where.col)
+
+
+@dataclass(frozen=True)
+class OmegaSetting:
+    """``:omega`` as the script sets it [deg], where, and the ankle pitch joints it turns."""
+
+    degrees: float
+    where: Location
+    ankles: tuple[AnklePitch, ...]
+
+
+def largest_omega(ankle: np.ndarray, pitch: np.ndarray, omega: float, a: AnklePitch) -> float:
+    """The largest ``|ω|`` [rad] that keeps the joint ``a`` within its limits, from a realized walk.
+
+    ``ankle`` (n,) is the joint's angle [rad] in a walk whose foot pitch is ``pitch`` (n,) [rad]
+    for ``omega`` [rad] (≠ 0); the joint is taken as its flat-foot motion plus the foot's pitch
+    (``ankle − sign·pitch`` does not depend on ω), which the leg IK follows to first order.
+    """
+    unit = a.sign * pitch / omega  # the joint's turn per radian of ω
+    flat = ankle - a.sign * pitch
+    up, down = unit > 1e-9, unit < -1e-9
+    bounds = np.concatenate(((a.upper - flat[up]) / unit[up], (flat[down] - a.lower) / -unit[down]))
+    return max(0.0, float(bounds.min(initial=math.inf)))
+
+
+def omega_refusal(setting: OmegaSetting, joint: str, ankle: np.ndarray, pitch: np.ndarray,
+                  time: np.ndarray) -> PitchLimitError | None:
+    """The located refusal of ``:omega`` when ``joint``, past a limit in the realized walk, is an ankle
+    pitch it turns (None otherwise: the limit is not ``:omega``'s doing).
+
+    Args:
+        ankle, pitch: (n,) the joint's angle and its foot's pitch [rad]; time: (n,) [s].
+    """
+    a = next((x for x in setting.ankles if x.joint == joint), None)
+    w = math.radians(setting.degrees)
+    if a is None or w == 0.0 or not np.any(pitch):
+        return None
+    k = int(np.argmax(np.maximum(a.lower - ankle, ankle - a.upper)))
+    which, limit = ("lower", a.lower) if ankle[k] < a.lower else ("upper", a.upper)
+    w_max = math.degrees(largest_omega(ankle, pitch, w, a))
+    where = setting.where
+    return PitchLimitError(f":omega {setting.degrees:g} turns {joint} past its {which} limit at t = {time[k]:.3f} s "
+                           f"({ankle[k]:.4f} rad against {limit:.4f}): the foot's pitch adds to the ankle's own "
+                           f"motion in these swings (expected |:omega| <= {w_max:.1f} with these steps)",
+                           file=where.file, line=where.line, col=where.col)
 
 
 def pitch_profile(t: np.ndarray, tss: float, omega: float, d: float) -> np.ndarray:

@@ -14,6 +14,7 @@ import numpy as np
 
 from hwpg_cli.errors import JointLimitExceeded, OutOfReach
 from hwpg_cli.feet.base import FeetTrajectories
+from hwpg_cli.feet.pitch_limits import OmegaSetting, PitchLimitError, ankle_pitches, omega_refusal
 from hwpg_cli.geometry.rotations import matrix_to_quat, quat_to_matrix, yaw_to_matrix
 from hwpg_cli.posture.arm_swing import arm_swing_angles
 from hwpg_cli.posture.base import Posture, register_posture_realizer
@@ -32,15 +33,18 @@ class WaistBoundRealization:
 
     name = NAME
 
-    def __init__(self, robot: MultibodyRobot, arm_gain: float, com_reference: np.ndarray):
+    def __init__(self, robot: MultibodyRobot, arm_gain: float, com_reference: np.ndarray,
+                 omega: OmegaSetting | None = None):
         """
         Args:
             robot: the multibody robot.
             arm_gain: ``:armparameters`` gain.
             com_reference: CoM of the reference pose [m]; the waist keeps its offset from it.
+            omega: the script's ``:omega`` (None: 0), to which an ankle pitch past its limit is imputed.
         """
         self.robot = robot
         self.arm_gain = arm_gain
+        self.omega = omega
         q0 = robot.q_ref
         self.q_ref = q0
         self.R_base_ref = quat_to_matrix(q0[3:7])
@@ -59,7 +63,10 @@ class WaistBoundRealization:
 
     @classmethod
     def from_context(cls, ctx) -> WaistBoundRealization:
-        return cls(ctx.robot, ctx.params.arm_gain, ctx.com_reference)
+        omega = None
+        if ctx.params.omega != 0.0:
+            omega = OmegaSetting(ctx.params.omega, ctx.state.where("omega"), tuple(ankle_pitches(ctx.robot)))
+        return cls(ctx.robot, ctx.params.arm_gain, ctx.com_reference, omega)
 
     def base_poses(self, com: np.ndarray, com_yaw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         Rz = yaw_to_matrix(com_yaw)
@@ -103,8 +110,26 @@ class WaistBoundRealization:
                 rel = feet.side(side).position[:n] - base_pos
                 ahead = np.einsum("nij,nj->ni", Rz_t, rel)[:, 0] - self.foot_ahead0[side]
                 q[:, sw.q_idx[side]] += arm_swing_angles(self.arm_gain, ahead, sw.dx_dq[side])
-        self.check_limits(q, time)
+        try:
+            self.check_limits(q, time)
+        except JointLimitExceeded as exc:
+            refusal = self._omega_refusal(exc.joint, q, feet, time)
+            if refusal is None:
+                raise
+            raise refusal from None
         return Posture(q=q, leg_reach=reach)
+
+    def _omega_refusal(self, joint: str, q: np.ndarray, feet: FeetTrajectories, time: np.ndarray
+                       ) -> PitchLimitError | None:
+        """``:omega``'s located refusal if ``joint`` (past a limit in ``q``) is an ankle pitch its feet turn."""
+        if self.omega is None:
+            return None
+        for side in SIDES:
+            leg = self.robot.legs[side]
+            if joint in leg.joint_names:
+                iq = leg.q_idx[leg.joint_names.index(joint)]
+                return omega_refusal(self.omega, joint, q[:, iq], feet.side(side).pitch[: q.shape[0]], time)
+        return None
 
     def _numeric(self, side: str, base_pos: np.ndarray, base_rot: np.ndarray, pos: np.ndarray, rot: np.ndarray,
                  time: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
