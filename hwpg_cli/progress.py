@@ -8,10 +8,11 @@ share of a plan's time); a thread redraws it while a stage runs.
 from __future__ import annotations
 
 import os
-import sys
 import threading
 import time
 from typing import TextIO
+
+from hwpg_cli.terminal_line import TerminalLine, stderr_is_a_terminal
 
 WIDTH = 24
 #: seconds before the line appears (HWPG_PROGRESS_DELAY overrides it; tests set 0)
@@ -31,12 +32,11 @@ class PlanProgress:
     """
 
     def __init__(self, label: str, enabled: bool, stream: TextIO | None = None):
-        self.stream = stream or sys.stderr
+        self.line = TerminalLine(enabled, stream)
         self.enabled, self.label = enabled, label
         self.delay = float(os.environ.get("HWPG_PROGRESS_DELAY", DELAY))
         self.t0 = time.perf_counter()
         self.name, self.done = "starting", 0.0
-        self.drawn = False
         self._lock = threading.Lock()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
@@ -46,8 +46,7 @@ class PlanProgress:
 
     @classmethod
     def for_terminal(cls, label: str, quiet: bool) -> PlanProgress:
-        tty = hasattr(sys.stderr, "isatty") and sys.stderr.isatty()
-        return cls(label, enabled=tty and not quiet)
+        return cls(label, enabled=stderr_is_a_terminal() and not quiet)
 
     def stage(self, name: str) -> None:
         with self._lock:
@@ -65,15 +64,11 @@ class PlanProgress:
             return
         with self._lock:
             filled = int(round(min(self.done, 1.0) * WIDTH))
-            self.stream.write(f"\r\033[K{self.label}: [{'#' * filled}{'.' * (WIDTH - filled)}] "
-                              f"{self.name}, {elapsed:.1f} s")
-            self.stream.flush()
-            self.drawn = True
+            text = f"{self.label}: [{'#' * filled}{'.' * (WIDTH - filled)}] {self.name}, {elapsed:.1f} s"
+        self.line.draw(text)
 
     def close(self) -> None:
         self._stop.set()
         if self._thread is not None:
             self._thread.join()
-        if self.drawn:
-            self.stream.write("\r\033[K")
-            self.stream.flush()
+        self.line.close()

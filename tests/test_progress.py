@@ -57,3 +57,55 @@ def test_a_pipe_gets_no_progress(tmp_path):
     r = subprocess.run([sys.executable, "-m", "hwpg_cli", "plan", SCRIPT, "-o", str(tmp_path / "w.h5")], cwd=ROOT,
                        env=env, capture_output=True, text=True, timeout=300, check=False)
     assert r.returncode == 0 and r.stderr == ""
+
+
+#: a child drawing through the shared terminal line: two draws 1 ms apart (the second too soon), a forced one,
+#: an erase before a message of its own, a draw again, and the end
+LINE_CHILD = """
+import sys, time
+from hwpg_cli.terminal_line import TerminalLine
+line = TerminalLine.on_stderr(quiet=sys.argv[1] == "-q", min_interval=60.0)
+line.draw("one")
+line.draw("two")
+line.draw("three", force=True)
+line.clear()
+sys.stderr.write("message\\n")
+line.draw("four")
+line.close()
+line.close()
+"""
+
+
+def line_child(*args: str, terminal: bool = True) -> bytes:
+    """The child's stderr bytes, with stderr on a pseudo-terminal or on a pipe."""
+    if not terminal:
+        r = subprocess.run([sys.executable, "-c", LINE_CHILD, *args], cwd=ROOT, capture_output=True, timeout=60)
+        assert r.returncode == 0, r.stderr
+        return r.stderr
+    master, slave = pty.openpty()
+    proc = subprocess.Popen([sys.executable, "-c", LINE_CHILD, *args], cwd=ROOT, stderr=slave,
+                            stdout=subprocess.DEVNULL, stdin=subprocess.DEVNULL)
+    os.close(slave)
+    err = b""
+    while select.select([master], [], [], 60)[0]:
+        try:
+            chunk = os.read(master, 4096)
+        except OSError:  # the child closed the terminal
+            break
+        if not chunk:
+            break
+        err += chunk
+    assert proc.wait(timeout=60) == 0
+    os.close(master)
+    return err
+
+
+def test_the_shared_terminal_line_redraws_in_place_and_erases_itself():
+    # the terminal turns "\n" into "\r\n"; the line itself is carriage return + erase-to-end-of-line
+    assert line_child("-v") == (b"\r\x1b[Kone" b"\r\x1b[Kthree" b"\r\x1b[K" b"message\r\n" b"\r\x1b[Kfour"
+                                b"\r\x1b[K")
+
+
+def test_the_shared_terminal_line_is_silent_with_q_or_on_a_pipe():
+    assert line_child("-q") == b"message\r\n"
+    assert line_child("-v", terminal=False) == b"message\n"

@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import sys
 import time
 from typing import TextIO
 
 from hwpg_cli.batch.jobs import JobResult
+from hwpg_cli.terminal_line import TerminalLine, stderr_is_a_terminal
 
 WIDTH = 24
 MIN_INTERVAL = 0.2  # [s] between redraws
@@ -16,17 +16,14 @@ class BatchProgress:
     """``update(result)`` after each job; ``clear()`` before printing a line; ``close()`` at the end."""
 
     def __init__(self, total: int, noun: str, enabled: bool, stream: TextIO | None = None):
-        self.total, self.noun, self.enabled = total, noun, enabled
-        self.stream = stream or sys.stderr
+        self.total, self.noun = total, noun
+        self.terminal = TerminalLine(enabled, stream, MIN_INTERVAL)
         self.done = self.failed = 0
         self.t0 = time.perf_counter()
-        self.last = float("-inf")
-        self.drawn = False
 
     @classmethod
     def for_terminal(cls, total: int, noun: str, quiet: bool) -> BatchProgress:
-        tty = hasattr(sys.stderr, "isatty") and sys.stderr.isatty()
-        return cls(total, noun, enabled=tty and not quiet, stream=sys.stderr)
+        return cls(total, noun, enabled=stderr_is_a_terminal() and not quiet)
 
     def line(self, now: float) -> str:
         """``plans [######......]  12/40  1 failed  2.3/s  0:12 left``."""
@@ -45,21 +42,11 @@ class BatchProgress:
 
     def draw(self) -> None:
         """Redraw the line (at most every :data:`MIN_INTERVAL`, except the last)."""
-        if not self.enabled:
-            return
-        now = time.perf_counter()
-        if self.done < self.total and now - self.last < MIN_INTERVAL and self.drawn:
-            return
-        self.last = now
-        self.stream.write("\r\033[K" + self.line(now))
-        self.stream.flush()
-        self.drawn = True
+        if self.terminal.enabled:
+            self.terminal.draw(self.line(time.perf_counter()), force=self.done >= self.total)
 
     def clear(self) -> None:
         """Erase the line (a job's message is about to be printed); the next update redraws it."""
-        if self.enabled and self.drawn:
-            self.stream.write("\r\033[K")
-            self.stream.flush()
-            self.drawn = False
+        self.terminal.clear()
 
     close = clear
