@@ -6,7 +6,7 @@ Without a file, the Talos listing-1 walk is planned with ``hwpg plan`` (or, if
 the planner is not available, a walk is built by ``tests/trajectory_builder.py``).
 The replay runs in-process (headless, the command's default settings); the
 figure excludes Python start-up and imports, which the end-to-end CLI time
-printed last includes. Target: at least 2x real time.
+printed last includes. Target (issue 13): at least 3x real time end to end.
 """
 
 from __future__ import annotations

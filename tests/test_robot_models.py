@@ -250,11 +250,16 @@ def test_robot_replay_settings_apply_where_the_command_line_gave_none():
     from hwpg_cli.simulate.robot_settings import with_robot_settings
 
     spec = load_robot_spec("g1")
-    assert spec.replay == {"solver_iterations": 60}
-    assert with_robot_settings(ReplayOptions(), spec).solver_iterations == 60
-    given = ReplayOptions(solver_iterations=25, robot_may_set=("kp", "kd"))
-    assert with_robot_settings(given, spec).solver_iterations == 25
+    assert spec.replay == {"solver_iterations": 60, "dt": 0.001, "still_joints": "motor"}
+    chosen = with_robot_settings(ReplayOptions(), spec)
+    assert (chosen.solver_iterations, chosen.dt, chosen.weld_still) == (60, 0.001, False)
+    given = ReplayOptions(solver_iterations=25, dt=0.002, robot_may_set=("kp", "kd"))
+    chosen = with_robot_settings(given, spec)
+    assert (chosen.solver_iterations, chosen.dt, chosen.weld_still) == (25, 0.002, True)
     assert with_robot_settings(ReplayOptions(), load_robot_spec("talos")) == ReplayOptions()
-    for bad, key in (("solver_iterations = 0", "replay.solver_iterations"), ("gains = 1.0", "replay.gains")):
+    for bad, key in (("solver_iterations = 0", "replay.solver_iterations"), ("gains = 1.0", "replay.gains"),
+                     ('still_joints = "glue"', "replay.still_joints"), ("still_joints = 1", "replay.still_joints")):
         with pytest.raises(RobotFileError, match=key):
-            parse_robot_spec(G1_TEXT.replace("solver_iterations = 60", bad), "g1-edited.toml")
+            parse_robot_spec(G1_TEXT.replace("solver_iterations = 60", bad)
+                             .replace('still_joints = "motor"', "" if "still" in bad else 'still_joints = "motor"'),
+                             "g1-edited.toml")

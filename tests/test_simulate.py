@@ -96,7 +96,7 @@ def test_simulation_group_layout(stood):
                     "max_slip", "fall_height_fraction", "fall_tilt"):
             assert key in g.attrs, key
         assert g.attrs["pybullet_version"].startswith("3.")
-        assert float(g.attrs["time_step"]) == pytest.approx(0.001)
+        assert float(g.attrs["time_step"]) == pytest.approx(0.002)
         assert g.attrs["controller"] == "position"
         shapes = {"time": (n,), "base_position": (n, 3), "base_orientation": (n, 4), "com": (n, 3), "cop": (n, 2),
                   "cop_left": (n, 2), "cop_right": (n, 2), "contact_force_left": (n, 3),
@@ -133,6 +133,17 @@ def test_pushed_falls(files):
         assert base[last, 2] < 0.8 * f["joints/q"][0, 2]
         # the replay stops half a second after the fall; the rest is NaN
         assert np.all(np.isnan(base[~g["simulated"][:]]))
+        # the metrics leave out the fall: the samples from its detection on (half a second of falling)
+        t, q, sim = f["time"][:], f["joints/q"][:], g["simulated"][:]
+        before, after = sim & (t < t_fall), sim & (t >= t_fall)
+        k = np.flatnonzero(before)[-1]
+        assert after.sum() >= 0.4 / 0.005 and float(g.attrs["final_time"]) == pytest.approx(t[k])
+        assert np.allclose(g.attrs["final_base_error_vector"], base[k] - q[k, :3], atol=1e-12)
+        assert float(g.attrs["max_tilt"]) == pytest.approx(np.max(g["tilt"][:][before]))
+        assert float(g.attrs["max_tilt"]) < np.radians(30)  # below the fall threshold, by definition
+        fallen = np.linalg.norm(base[last] - q[last, :3])
+        assert fallen > float(g.attrs["final_base_error"]) + 0.1  # the fallen pose is not the "final" error
+        assert np.max(g["tilt"][:][after]) > float(g.attrs["max_tilt"])
 
 
 def test_rerun_replaces_the_group(files, tmp_path):

@@ -22,9 +22,6 @@ ALLOWED: frozenset[str] = frozenset({
     "hwpg_cli/plot/data.py::_load",
     "hwpg_cli/plot/topview.py::draw_top_view",
     "hwpg_cli/posture/leg_ik.py::from_model",
-    "hwpg_cli/simulate/plan_input.py::load_plan",
-    "hwpg_cli/simulate/replay.py::_run",
-    "hwpg_cli/simulate/urdf.py::merge_fixed_links",
 })
 
 

@@ -41,27 +41,30 @@ EPILOG = (
 @click.option("--settle", type=FINITE, default=0.5, show_default=True,
               help="Time standing at the first configuration before the plan starts [s].")
 @click.option("--friction", type=FINITE, default=1.0, show_default=True, help="Sole-ground friction coefficient.")
-@click.option("--dt", type=FINITE, default=0.001, show_default=True, help="Simulation step [s].")
+@click.option("--dt", type=FINITE, default=0.002, show_default=True, help="Simulation step [s].")
 @click.option("--kp", type=FINITE, default=0.1, show_default=True,
               help="Joint motor position gain (pybullet positionGain: fraction of the error removed per step).")
 @click.option("--kd", type=FINITE, default=1.0, show_default=True, help="Joint motor velocity gain (pybullet).")
 @click.option("--solver-iterations", type=click.IntRange(min=1), default=20, show_default=True,
               help="Iterations of bullet's constraint solver per step (a robot file's [replay] table may set "
-                   "it, and --kp, --kd, when they are not given).")
+                   "it, and --kp, --kd, --dt, --still-joints, when they are not given).")
 @click.option("--feet", type=click.Choice(FEET_MODELS), default="box", show_default=True,
               help="Foot collision model: the robot file's sole rectangle (box) or the URDF's meshes.")
+@click.option("--still-joints", type=click.Choice(("weld", "motor")), default="weld", show_default=True,
+              help="Joints outside the legs that the plan does not move: welded at their position, or each "
+                   "held by its motor (slower).")
 @batch_options
 @click.option("-q", "--quiet", is_flag=True, help="Print nothing but errors (the exit code carries the verdict).")
 def simulate(trajectories: tuple[Path, ...], output: Path | None, gui: bool, frames_dir: Path | None,
              gif: Path | None, every: int | None, size: str, settle: float, friction: float, dt: float, kp: float,
-             kd: float, solver_iterations: int, feet: str, jobs: int | None, fail_fast: bool, keep_going: bool,
-             summary_path: Path | None, scheduler: str | None, quiet: bool) -> None:
+             kd: float, solver_iterations: int, feet: str, still_joints: str, jobs: int | None, fail_fast: bool,
+             keep_going: bool, summary_path: Path | None, scheduler: str | None, quiet: bool) -> None:
     """Replay each TRAJECTORY (written by 'hwpg plan'; a folder: its .h5 files) in pybullet: does the robot stand?
 
     The robot (URDF from example-robot-data, named by the robot file stored in
     the trajectory) is placed at the first configuration with its soles on the
     ground, settles, then tracks /joints/q with joint position control at a
-    1 ms step, bounded by the URDF's effort limits. The result table goes to
+    2 ms step, bounded by the URDF's effort limits. The result table goes to
     stdout; the measurements go to the /simulation group.
     """
     from hwpg_cli.io.output_folders import prepare_output_dir, prepare_output_file
@@ -76,10 +79,11 @@ def simulate(trajectories: tuple[Path, ...], output: Path | None, gui: bool, fra
         prepare_output_dir(frames_dir, "--frames")
 
     ctx = click.get_current_context()
-    defaults = tuple(k for k in ("kp", "kd", "solver_iterations")
+    defaults = tuple(k for k in ("kp", "kd", "solver_iterations", "dt", "still_joints")
                      if ctx.get_parameter_source(k) is click.core.ParameterSource.DEFAULT)
     options = ReplayOptions(dt=dt, friction=friction, settle=settle, kp=kp, kd=kd,
-                            solver_iterations=solver_iterations, feet=feet, gui=gui, robot_may_set=defaults)
+                            solver_iterations=solver_iterations, feet=feet, gui=gui, robot_may_set=defaults,
+                            weld_still=still_joints == "weld")
     pictures = Pictures(frames_dir=frames_dir, gif=gif, every=every, size=parse_size(size))
     check_batch_options(fail_fast, keep_going, summary_path)
     single = not several

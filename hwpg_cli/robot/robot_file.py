@@ -31,7 +31,8 @@ JOINT_VALUES_POSE = "joint values of the robot file"
 WALK_KEYS = ("comheight", "singlesupporttime", "doublesupporttime", "stepheight", "previewcontroltime",
              "samplingperiod", "omega", "armparameters")
 #: replay settings a robot file may set in its [replay] table (``hwpg simulate`` options left at their defaults)
-REPLAY_KEYS = {"kp": float, "kd": float, "solver_iterations": int}
+REPLAY_KEYS = {"kp": float, "kd": float, "solver_iterations": int, "dt": float, "still_joints": str}
+STILL_JOINTS = ("weld", "motor")
 
 __all__ = ["ArmSwingSpec", "LegSpec", "RobotSpec", "SoleSpec", "load_robot_spec", "parse_robot_spec",
            "resolve_robot_path", "builtin_robot_names", "SIDES", "DEFAULT_ROBOT"]
@@ -127,7 +128,7 @@ class RobotSpec:
     arm_swing: ArmSwingSpec | None = None
     zmp_start: str = "com"
     walk: dict[str, float] = field(default_factory=dict)
-    replay: dict[str, float] = field(default_factory=dict)
+    replay: dict[str, float | str] = field(default_factory=dict)
     zmp_smoothing: str = "support"
 
     @property
@@ -276,17 +277,19 @@ def _walk(r: _Reader, data: dict) -> dict[str, float]:
     return out
 
 
-def _replay(r: _Reader, data: dict) -> dict[str, float]:
+def _replay(r: _Reader, data: dict) -> dict[str, float | str]:
     if "replay" not in data:
         return {}
     t = r.table("replay")
-    out: dict[str, float] = {}
+    out: dict[str, float | str] = {}
     for k in t:
         if k not in REPLAY_KEYS:
             raise RobotFileError(f"{r.source}: replay.{k} is not a replay setting (expected one of: "
                                  f"{', '.join(REPLAY_KEYS)})")
         v = r.get(f"replay.{k}", REPLAY_KEYS[k], t)
-        if v <= 0:
+        if isinstance(v, str) and v not in STILL_JOINTS:
+            raise RobotFileError(f"{r.source}: replay.{k} = {v!r} (expected one of: {', '.join(STILL_JOINTS)})")
+        if not isinstance(v, str) and v <= 0:
             raise RobotFileError(f"{r.source}: replay.{k} = {v!r} (expected > 0)")
         out[k] = v
     return out

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import shutil
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -11,11 +12,12 @@ from hwpg_cli import signals
 from hwpg_cli.errors import OptionError
 from hwpg_cli.io.atomic import atomic_output, commit_folder, new_temporary_folder
 
-#: camera following the robot: distance [m], yaw and pitch [deg], target height [m]
-CAMERA_DISTANCE = 2.6
+#: camera following the robot: yaw and pitch [deg], vertical field of view [deg]
 CAMERA_YAW = 45.0
 CAMERA_PITCH = -15.0
-CAMERA_TARGET_Z = 0.7
+CAMERA_FOV = 50.0
+#: room left around the robot's bounding box, as a fraction of its height, above and below
+FRAME_MARGIN = 0.06
 #: frames per second the default frame interval aims at
 DEFAULT_FPS = 25.0
 
@@ -54,6 +56,7 @@ class FrameRecorder:
         self.frame_ms = max(20, int(round(every * control_period * 1000)))
         self.gif_frames: list = []
         self.count = 0
+        self.camera: Camera | None = None  # fitted to the robot at the first frame
         # frames are staged in a temporary folder: an interrupted run leaves none of them
         self.staging = new_temporary_folder(frames_dir) if frames_dir is not None else None
 
@@ -62,7 +65,9 @@ class FrameRecorder:
             return
         from PIL import Image
 
-        rgb = render(world, rec.base_position[k], self.size)
+        if self.camera is None:
+            self.camera = fit_camera(world, rec.base_position[k], self.size)
+        rgb = render(world, rec.base_position[k], self.size, self.camera)
         img = Image.fromarray(rgb)
         if self.staging is not None:
             img.save(self.staging / f"frame_{self.count:05d}.png")
@@ -88,23 +93,110 @@ class FrameRecorder:
             self.staging = None
 
 
-def render(world, target: np.ndarray, size: tuple[int, int]) -> np.ndarray:
-    """One RGB frame (H, W, 3) uint8 of the world, looking at ``target`` (TinyRenderer, headless)."""
+def render(world, target: np.ndarray, size: tuple[int, int], camera: Camera) -> np.ndarray:
+    """One RGB frame (H, W, 3) uint8 of the world, the camera following ``target`` (the base; headless)."""
+    return _image(world, camera.look_at(target), camera.distance, size)[0]
+
+
+def _image(world, target: list[float], distance: float, size: tuple[int, int]) -> tuple[np.ndarray, np.ndarray,
+                                                                                      np.ndarray, np.ndarray]:
+    """TinyRenderer image: RGB (H, W, 3), depth buffer (H, W), segmentation (H, W) and inverse view-projection."""
     p, c = world.p, world.client
     w, h = size
-    tgt = [float(target[0]), float(target[1]), CAMERA_TARGET_Z] if np.all(np.isfinite(target)) else [0, 0, 0.7]
-    view = p.computeViewMatrixFromYawPitchRoll(cameraTargetPosition=tgt, distance=CAMERA_DISTANCE, yaw=CAMERA_YAW,
+    view = p.computeViewMatrixFromYawPitchRoll(cameraTargetPosition=target, distance=distance, yaw=CAMERA_YAW,
                                                pitch=CAMERA_PITCH, roll=0, upAxisIndex=2, physicsClientId=c)
-    proj = p.computeProjectionMatrixFOV(fov=50, aspect=w / h, nearVal=0.05, farVal=20.0, physicsClientId=c)
-    _, _, rgba, _, _ = p.getCameraImage(w, h, view, proj, renderer=p.ER_TINY_RENDERER, shadow=0,
-                                        physicsClientId=c)
-    return np.asarray(rgba, dtype=np.uint8).reshape(h, w, 4)[:, :, :3].copy()
+    proj = p.computeProjectionMatrixFOV(fov=CAMERA_FOV, aspect=w / h, nearVal=0.05, farVal=50.0, physicsClientId=c)
+    _, _, rgba, depth, seg = p.getCameraImage(w, h, view, proj, renderer=p.ER_TINY_RENDERER, shadow=0,
+                                              physicsClientId=c)
+    # pybullet's matrices are OpenGL's, column-major
+    inverse = np.linalg.inv(np.array(proj).reshape(4, 4).T @ np.array(view).reshape(4, 4).T)
+    rgb = np.asarray(rgba, dtype=np.uint8).reshape(h, w, 4)[:, :, :3].copy()
+    return rgb, np.asarray(depth, float).reshape(h, w), np.asarray(seg).reshape(h, w), inverse
 
 
-def follow_in_gui(k: int, world, rec, every: int = 10) -> None:
-    """Keep the GUI camera on the robot."""
-    if k % every or not np.all(np.isfinite(rec.base_position[k])):
-        return
-    b = rec.base_position[k]
-    world.p.resetDebugVisualizerCamera(CAMERA_DISTANCE, CAMERA_YAW, CAMERA_PITCH,
-                                       [float(b[0]), float(b[1]), CAMERA_TARGET_Z], physicsClientId=world.client)
+@dataclass(frozen=True)
+class Camera:
+    """A camera that follows the base with the robot's whole bounding box in view.
+
+    Attributes:
+        distance: from the target [m].
+        target_offset: the target: horizontally its offset from the base, and its height [m]
+            (the centre of the robot's bounding box).
+    """
+
+    distance: float
+    target_offset: tuple[float, float, float]
+
+    def look_at(self, base: np.ndarray) -> list[float]:
+        if not np.all(np.isfinite(base)):
+            base = np.zeros(3)
+        dx, dy, z = self.target_offset
+        return [float(base[0]) + dx, float(base[1]) + dy, z]
+
+
+def robot_box(world, base: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The robot's bounding box in the world, as drawn [m]: (lower, upper) corners of its visible surface.
+
+    Rendered from the camera's direction, far enough to see 2.8 times the base height above and
+    below it, with the segmentation mask; the robot's pixels are unprojected through the depth buffer.
+    """
+    z = max(float(base[2]), 0.2)
+    size = (320, 240)
+    _, depth, seg, inverse = _image(world, [float(base[0]), float(base[1]), z], 6.0 * z, size)
+    rows, cols = np.nonzero(seg == world.body)
+    if rows.size == 0:
+        raise RuntimeError("the robot is not in the calibration image")  # cannot happen: it is in front
+    w, h = size
+    ndc = np.column_stack([2 * (cols + 0.5) / w - 1, 1 - 2 * (rows + 0.5) / h, 2 * depth[rows, cols] - 1,
+                           np.ones(rows.size)])
+    points = ndc @ inverse.T
+    points = points[:, :3] / points[:, 3:]
+    return points.min(axis=0), points.max(axis=0)
+
+
+def fit_camera(world, base: np.ndarray, size: tuple[int, int]) -> Camera:
+    """The nearest camera (at :data:`CAMERA_YAW`, :data:`CAMERA_PITCH`) that frames the whole robot.
+
+    The bounding box of the robot as it stands at ``base`` (:func:`robot_box`), grown by
+    :data:`FRAME_MARGIN` of its height, must project inside the frame: the distance is
+    found by bisection on the projection of the box's corners.
+    """
+    lower, upper = robot_box(world, base)
+    margin = FRAME_MARGIN * float(upper[2] - lower[2])
+    lower, upper = lower - margin, upper + margin
+    centre = (lower + upper) / 2
+    offset = (float(centre[0] - base[0]), float(centre[1] - base[1]), float(centre[2]))
+    corners = np.array([[x, y, z, 1.0] for x in (lower[0], upper[0]) for y in (lower[1], upper[1])
+                        for z in (lower[2], upper[2])])
+    p, c = world.p, world.client
+    proj = np.array(p.computeProjectionMatrixFOV(fov=CAMERA_FOV, aspect=size[0] / size[1], nearVal=0.05,
+                                                 farVal=50.0, physicsClientId=c)).reshape(4, 4).T
+
+    def fits(distance: float) -> bool:
+        view = p.computeViewMatrixFromYawPitchRoll(cameraTargetPosition=centre.tolist(), distance=distance,
+                                                   yaw=CAMERA_YAW, pitch=CAMERA_PITCH, roll=0, upAxisIndex=2,
+                                                   physicsClientId=c)
+        clip = corners @ (proj @ np.array(view).reshape(4, 4).T).T
+        return bool(np.all(clip[:, 3] > 0) and np.all(np.abs(clip[:, :2] / clip[:, 3:]) <= 1.0))
+
+    near, far = 0.1, 100.0
+    for _ in range(40):
+        mid = (near + far) / 2
+        near, far = (near, mid) if fits(mid) else (mid, far)
+    return Camera(far, offset)
+
+
+class GuiCamera:
+    """Keeps the GUI camera on the robot, framed as the GIF's (every ``every``-th sample)."""
+
+    def __init__(self, every: int = 10):
+        self.every = every
+        self.camera: Camera | None = None
+
+    def __call__(self, k: int, world, rec) -> None:
+        if k % self.every or not np.all(np.isfinite(rec.base_position[k])):
+            return
+        if self.camera is None:
+            self.camera = fit_camera(world, rec.base_position[k], (640, 480))
+        world.p.resetDebugVisualizerCamera(self.camera.distance, CAMERA_YAW, CAMERA_PITCH,
+                                           self.camera.look_at(rec.base_position[k]), physicsClientId=world.client)

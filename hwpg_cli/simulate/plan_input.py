@@ -65,30 +65,18 @@ def load_plan(path: str | Path) -> PlanToReplay:
     path = Path(path)
     with open_trajectory(path) as f:
         try:
-            multibody = bool(f.attrs.get("multibody", False))
-            if not multibody or "joints/q" not in f:
-                robot = _text(f.attrs.get("robot", "?"))
-                raise BadInput(
-                    f"{path}: simulation needs a whole-body plan, and this is a point-mass plan "
-                    f"(robot {robot!r}, no /joints); plan it with a multibody robot (e.g. --robot talos)"
-                )
-            if "robot_file" not in f.attrs:
-                raise TrajectoryFileError(f"{path}: missing root attribute robot_file")
-            robot_spec = parse_robot_spec(_text(f.attrs["robot_file"]), f"{path}:robot_file")
-            if not robot_spec.multibody:
-                raise BadInput(f"{path}: simulation needs a whole-body plan, and the stored robot file is a point mass")
+            robot_spec = _whole_body_robot(f, path)
             time = np.asarray(f["time"][:], float)
-            q = np.asarray(f["joints/q"][:], float)
-            v = np.asarray(f["joints/v"][:], float)
+            fields = {
+                "q": np.asarray(f["joints/q"][:], float),
+                "v": np.asarray(f["joints/v"][:], float),
+                "zmp_reference": np.asarray(f["zmp/reference"][:], float),
+                "com": np.asarray(f["com/position"][:], float),
+            }
             names = [_text(x) for x in f["joints"].attrs.get("joint_names", [])]
-            zmp = np.asarray(f["zmp/reference"][:], float)
-            com = np.asarray(f["com/position"][:], float)
             T = float(f.attrs.get("control_period", time[1] - time[0] if len(time) > 1 else 0.005))
-            contact = {}
-            for side in ("left", "right"):
-                key = f"feet/{side}/contact"
-                contact[side] = (np.asarray(f[key][:], bool) if key in f
-                                 else _contact_from_footsteps(f, side, time))
+            contact = {side: (np.asarray(f[f"feet/{side}/contact"][:], bool) if f"feet/{side}/contact" in f
+                              else _contact_from_footsteps(f, side, time)) for side in ("left", "right")}
             script_name = _text(f.attrs.get("script_name", path.name))
             robot_model = _text(f.attrs.get("robot_model", ""))
         except HwpgError:
@@ -96,15 +84,36 @@ def load_plan(path: str | Path) -> PlanToReplay:
         except (OSError, KeyError, ValueError, TypeError, RuntimeError) as exc:
             first = str(exc).splitlines()[0][:160] if str(exc) else type(exc).__name__
             raise TrajectoryFileError(f"{path}: corrupt HDF5 file ({first})") from exc
+    if names and names[0] == "root_joint":
+        names = names[1:]
+    _check_arrays(path, time, names, **fields)
+    return PlanToReplay(path=path, robot=robot_spec, time=time, control_period=T, joint_names=tuple(names),
+                        contact=contact, script_name=script_name, robot_model=robot_model, **fields)
+
+
+def _whole_body_robot(f, path: Path) -> RobotSpec:
+    """The robot file stored in the trajectory, which must be a whole-body plan's."""
+    if not bool(f.attrs.get("multibody", False)) or "joints/q" not in f:
+        robot = _text(f.attrs.get("robot", "?"))
+        raise BadInput(f"{path}: simulation needs a whole-body plan, and this is a point-mass plan "
+                       f"(robot {robot!r}, no /joints); plan it with a multibody robot (e.g. --robot talos)")
+    if "robot_file" not in f.attrs:
+        raise TrajectoryFileError(f"{path}: missing root attribute robot_file")
+    spec = parse_robot_spec(_text(f.attrs["robot_file"]), f"{path}:robot_file")
+    if not spec.multibody:
+        raise BadInput(f"{path}: simulation needs a whole-body plan, and the stored robot file is a point mass")
+    return spec
+
+
+def _check_arrays(path: Path, time: np.ndarray, names: list[str], q: np.ndarray, v: np.ndarray,
+                  zmp_reference: np.ndarray, com: np.ndarray) -> None:
+    """Shapes and values a replay relies on, or a TrajectoryFileError naming the file."""
     n = time.shape[0]
     if n < 2:
         raise TrajectoryFileError(f"{path}: the plan has {n} sample(s); nothing to replay")
-    if names and names[0] == "root_joint":
-        names = names[1:]
     if q.ndim != 2 or q.shape[1] < 8 or v.shape != (n, q.shape[1] - 1):
         raise TrajectoryFileError(f"{path}: /joints/q {q.shape} and /joints/v {v.shape} do not match a "
-                                  "free-flyer robot "
-                                  "with one coordinate per joint")
+                                  "free-flyer robot with one coordinate per joint")
     if len(names) != q.shape[1] - 7:
         raise TrajectoryFileError(f"{path}: /joints has {len(names)} joint names "
                                   f"for {q.shape[1] - 7} joint coordinates")
@@ -112,11 +121,8 @@ def load_plan(path: str | Path) -> PlanToReplay:
         raise TrajectoryFileError(f"{path}: /joints/q or /joints/v holds NaN or infinite values")
     if not np.all(np.diff(time) > 0):
         raise TrajectoryFileError(f"{path}: /time is not strictly increasing")
-    if zmp.shape != (n, 2) or com.shape != (n, 3):
+    if zmp_reference.shape != (n, 2) or com.shape != (n, 3):
         raise TrajectoryFileError(f"{path}: /zmp/reference or /com/position has the wrong shape")
-    return PlanToReplay(path=path, robot=robot_spec, time=time, control_period=T, q=q, v=v,
-                        joint_names=tuple(names), zmp_reference=zmp, com=com, contact=contact,
-                        script_name=script_name, robot_model=robot_model)
 
 
 def _contact_from_footsteps(f, side: str, time: np.ndarray) -> np.ndarray:

@@ -68,6 +68,7 @@ def simulation_attrs(plan, rec, verdict, options) -> dict[str, object]:
         "gravity": GRAVITY,
         "settle_time": options.settle,
         "feet": options.feet,
+        "welded_joints": ",".join(rec.welded),
         "placement_offset": rec.placement_offset,
         "placement_clearance": PLACEMENT_CLEARANCE,
         "fall_height_fraction": thresholds.FALL_HEIGHT_FRACTION,

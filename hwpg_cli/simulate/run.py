@@ -12,7 +12,7 @@ import click
 from hwpg_cli import signals
 from hwpg_cli.errors import OptionError, PlanRejected
 from hwpg_cli.io.atomic import check_output_path
-from hwpg_cli.simulate.frames import FrameRecorder, default_every, follow_in_gui
+from hwpg_cli.simulate.frames import FrameRecorder, GuiCamera, default_every
 from hwpg_cli.simulate.plan_input import PlanToReplay, load_plan
 from hwpg_cli.simulate.progress import ProgressBar
 from hwpg_cli.simulate.replay import Recording, ReplayOptions, SampleHook, replay
@@ -59,7 +59,7 @@ def simulate_file(path: Path, output: Path | None, options: ReplayOptions, pictu
         recorder = FrameRecorder(every, pictures.size, pictures.frames_dir, pictures.gif, plan.control_period)
         hooks.append(recorder)
     if options.gui:
-        hooks.append(follow_in_gui)
+        hooks.append(GuiCamera())
 
     def on_sample(k, world, rec):
         for hook in hooks:

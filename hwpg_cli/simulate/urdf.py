@@ -11,16 +11,17 @@ from __future__ import annotations
 import contextlib
 import re
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 
 import numpy as np
 
-from hwpg_cli.geometry.rotations import matrix_to_rpy, rpy_to_matrix
 from hwpg_cli.robot.model_files import ModelFilesNotFound, example_robot_data_dir
 from hwpg_cli.robot.model_paths import resolve_model_path
 from hwpg_cli.robot.robot_file import RobotSpec
+from hwpg_cli.simulate.origins import frame_of, set_frame
 from hwpg_cli.simulate.sole_contacts import joint_link, sole_frames, soles_only
+from hwpg_cli.simulate.weld import weld_joints
 
 _PACKAGE = re.compile(r"package://+([^/\"'<>\s]+)/")
 
@@ -71,8 +72,8 @@ _FILENAME = re.compile(r"""(filename\s*=\s*["'])([^"']+)(["'])""")
 
 
 @contextlib.contextmanager
-def loadable_urdf(spec: RobotSpec, feet: str = "box", merge_fixed: bool = True
-                  ) -> Iterator[tuple[Path, dict[str, tuple[str, list]]]]:
+def loadable_urdf(spec: RobotSpec, feet: str = "box", merge_fixed: bool = True,
+                  weld: Mapping[str, float] | None = None) -> Iterator[tuple[Path, dict[str, tuple[str, list]]]]:
     """Yield a temporary copy of the robot's URDF that pybullet loads well, and its sole frames.
 
     The copy has absolute mesh paths, collision shapes on the soles only
@@ -84,6 +85,7 @@ def loadable_urdf(spec: RobotSpec, feet: str = "box", merge_fixed: bool = True
         spec: the robot file (its URDF is found as in :func:`~hwpg_cli.robot.model_paths.resolve_model_path`).
         feet: ``"box"``: a box of the sole rectangle per foot; ``"mesh"``: the feet's URDF shapes.
         merge_fixed: fold the fixed links.
+        weld: joints made fixed at these positions [rad or m] first (:mod:`hwpg_cli.simulate.weld`).
 
     Raises:
         RobotFileError: (exit 2) the URDF cannot be found.
@@ -96,6 +98,8 @@ def loadable_urdf(spec: RobotSpec, feet: str = "box", merge_fixed: bool = True
     original = resolve_package_uris(path.read_text(encoding="utf-8"), robots_dir, path.parent)
     soles = sole_frames(spec, original)
     text = soles_only(original, spec, feet)
+    if weld:
+        text = weld_joints(text, weld)
     if merge_fixed:
         text = merge_fixed_links(text)
     with tempfile.TemporaryDirectory(prefix="hwpg-urdf-") as tmp:
@@ -104,37 +108,64 @@ def loadable_urdf(spec: RobotSpec, feet: str = "box", merge_fixed: bool = True
         yield out, soles
 
 
-def _origin(elem) -> tuple[np.ndarray, np.ndarray]:
-    o = elem.find("origin") if elem is not None else None
-    xyz = np.array([float(v) for v in (o.get("xyz", "0 0 0") if o is not None else "0 0 0").split()])
-    rpy = [float(v) for v in (o.get("rpy", "0 0 0") if o is not None else "0 0 0").split()]
-    return rpy_to_matrix(rpy), xyz
-
-
-def _set_origin(elem, R, p) -> None:
-    import xml.etree.ElementTree as ET
-
-    o = elem.find("origin")
-    if o is None:
-        o = ET.Element("origin")
-        elem.insert(0, o)
-    o.set("xyz", " ".join(f"{v:.9g}" for v in p))
-    o.set("rpy", " ".join(f"{v:.9g}" for v in matrix_to_rpy(R)))
-
-
 def _inertial(link):
     """(mass, CoM, inertia matrix about the CoM in the link frame) of a URDF link."""
     el = link.find("inertial")
     if el is None or el.find("mass") is None:
         return 0.0, np.zeros(3), np.zeros((3, 3))
     m = float(el.find("mass").get("value"))
-    R, c = _origin(el)
+    R, c = frame_of(el)
     i = el.find("inertia")
     g = {k: float(i.get(k, 0.0)) for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")} if i is not None else {}
     I_local = np.array([[g.get("ixx", 0), g.get("ixy", 0), g.get("ixz", 0)],
                         [g.get("ixy", 0), g.get("iyy", 0), g.get("iyz", 0)],
                         [g.get("ixz", 0), g.get("iyz", 0), g.get("izz", 0)]])
     return m, c, R @ I_local @ R.T
+
+
+def _fold_inertia(parent, child, R: np.ndarray, p: np.ndarray) -> None:
+    """Add ``child``'s inertia (its frame at ``(R, p)`` in ``parent``'s) to ``parent``'s ``<inertial>``."""
+    import xml.etree.ElementTree as ET
+
+    m1, c1, I1 = _inertial(parent)
+    m2, c2, I2 = _inertial(child)
+    if m2 <= 0:
+        return
+    c2, I2 = R @ c2 + p, R @ I2 @ R.T
+    m = m1 + m2
+    c = (m1 * c1 + m2 * c2) / m
+    g = np.zeros((3, 3))
+    for mi, ci, Ii in ((m1, c1, I1), (m2, c2, I2)):  # parallel-axis theorem, about the common CoM
+        d = ci - c
+        g += Ii + mi * (d @ d * np.eye(3) - np.outer(d, d))
+    el = parent.find("inertial")
+    if el is None:
+        el = ET.SubElement(parent, "inertial")
+    for sub in list(el):
+        el.remove(sub)
+    ET.SubElement(el, "origin", xyz=" ".join(f"{v:.9g}" for v in c), rpy="0 0 0")
+    ET.SubElement(el, "mass", value=f"{m:.9g}")
+    ET.SubElement(el, "inertia", ixx=f"{g[0, 0]:.9g}", ixy=f"{g[0, 1]:.9g}", ixz=f"{g[0, 2]:.9g}",
+                  iyy=f"{g[1, 1]:.9g}", iyz=f"{g[1, 2]:.9g}", izz=f"{g[2, 2]:.9g}")
+
+
+def _fold_link(root, joint, parent, child) -> None:
+    """Fold ``child`` (attached to ``parent`` by the fixed ``joint``) into ``parent``, and remove both."""
+    R, p = frame_of(joint)
+    _fold_inertia(parent, child, R, p)
+    for tag in ("visual", "collision"):
+        for shape in child.findall(tag):
+            Rs, ps = frame_of(shape)
+            set_frame(shape, R @ Rs, R @ ps + p)
+            parent.append(shape)
+    for k in root.findall("joint"):  # the joints hanging from the child now hang from the parent
+        k_parent = k.find("parent")
+        if k_parent is not None and k_parent.get("link") == child.get("name"):
+            Rk, pk = frame_of(k)
+            set_frame(k, R @ Rk, R @ pk + p)
+            k_parent.set("link", parent.get("name", ""))
+    root.remove(joint)
+    root.remove(child)
 
 
 def merge_fixed_links(text: str, keep: tuple[str, ...] = ()) -> str:
@@ -157,48 +188,9 @@ def merge_fixed_links(text: str, keep: tuple[str, ...] = ()) -> str:
     root = ET.fromstring(text)
     links = {link.get("name"): link for link in root.findall("link")}
     while True:
-        fixed = [j for j in root.findall("joint") if j.get("type") == "fixed"
-                 and joint_link(j, "child") not in keep and joint_link(j, "child") in links]
-        if not fixed:
-            break
-        j = fixed[0]
-        parent, child = links[joint_link(j, "parent")], links[joint_link(j, "child")]
-        R, p = _origin(j)
-        # inertia
-        m1, c1, I1 = _inertial(parent)
-        m2, c2, I2 = _inertial(child)
-        c2, I2 = R @ c2 + p, R @ I2 @ R.T
-        m = m1 + m2
-        if m2 > 0:
-            c = (m1 * c1 + m2 * c2) / m
-            inertia = np.zeros((3, 3))
-            for mi, ci, Ii in ((m1, c1, I1), (m2, c2, I2)):
-                d = ci - c
-                inertia += Ii + mi * (d @ d * np.eye(3) - np.outer(d, d))
-            el = parent.find("inertial")
-            if el is None:
-                el = ET.SubElement(parent, "inertial")
-            for sub in list(el):
-                el.remove(sub)
-            ET.SubElement(el, "origin", xyz=" ".join(f"{v:.9g}" for v in c), rpy="0 0 0")
-            ET.SubElement(el, "mass", value=f"{m:.9g}")
-            g = inertia
-            ET.SubElement(el, "inertia", ixx=f"{g[0, 0]:.9g}", ixy=f"{g[0, 1]:.9g}", ixz=f"{g[0, 2]:.9g}",
-                          iyy=f"{g[1, 1]:.9g}", iyz=f"{g[1, 2]:.9g}", izz=f"{g[2, 2]:.9g}")
-        # shapes
-        for tag in ("visual", "collision"):
-            for shape in child.findall(tag):
-                Rs, ps = _origin(shape)
-                _set_origin(shape, R @ Rs, R @ ps + p)
-                parent.append(shape)
-        # joints hanging from the child
-        for k in root.findall("joint"):
-            k_parent = k.find("parent")
-            if k_parent is not None and k_parent.get("link") == child.get("name"):
-                Rk, pk = _origin(k)
-                _set_origin(k, R @ Rk, R @ pk + p)
-                k_parent.set("link", parent.get("name", ""))
-        root.remove(j)
-        root.remove(child)
-        del links[child.get("name")]
-    return ET.tostring(root, encoding="unicode")
+        j = next((j for j in root.findall("joint") if j.get("type") == "fixed"
+                  and joint_link(j, "child") not in keep and joint_link(j, "child") in links), None)
+        if j is None:
+            return ET.tostring(root, encoding="unicode")
+        child = links.pop(joint_link(j, "child"))
+        _fold_link(root, j, links[joint_link(j, "parent")], child)

@@ -8,9 +8,12 @@ Fall (checked on every recorded sample, against the plan at the same time):
   orientation (the angle between the measured and planned base z axes), or
 - the simulated base pose is NaN or infinite (the simulation diverged).
 
-Metrics (over the samples simulated before the fall, if any):
+Metrics (over the samples simulated before the fall, if any: the sample where the
+fall is detected and the tail simulated after it are left out):
 
-- final base error: measured − planned base position at the last simulated sample;
+- final base error: measured − planned base position at the last sample before the fall
+  (the plan's last sample when it stood);
+- max trunk tilt;
 - CoP–ZMP distance: |CoP of both feet − /zmp/reference|, over the samples where
   the feet carry at least :data:`MIN_SUPPORT_FRACTION` of the weight;
 - stance-foot slip: while a foot supports (planned contact, and at least
@@ -20,6 +23,7 @@ Metrics (over the samples simulated before the fall, if any):
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -48,24 +52,32 @@ def tilt(measured_quat: np.ndarray, planned_quat: np.ndarray) -> np.ndarray:
 
 
 class FallDetector:
-    """Applies the fall thresholds sample by sample."""
+    """Applies the fall thresholds sample by sample (plain floats: it runs at every recorded sample)."""
 
     def __init__(self, plan):
-        self.z_plan = plan.q[:, 2]
-        self.quat_plan = plan.q[:, 3:7]
+        self.z_plan = plan.q[:, 2].tolist()
+        self.z_axis_plan = _z_axis(plan.q[:, 3:7]).tolist()
         self.height_margin = FALL_HEIGHT_FRACTION * float(plan.q[0, 2])
-        self.max_tilt = np.radians(FALL_TILT_DEG)
+        self.min_cos_tilt = math.cos(math.radians(FALL_TILT_DEG))
 
-    def check(self, k: int, base_position: np.ndarray, base_orientation: np.ndarray) -> str:
-        """Empty string, or why the robot is considered fallen at sample ``k``."""
+    def check(self, k: int, base_position: np.ndarray, base_orientation: np.ndarray,
+              base_z_axis: tuple[float, float, float] | None = None) -> str:
+        """Empty string, or why the robot is considered fallen at sample ``k``.
+
+        ``base_z_axis``: the measured base z axis when the caller has it (pybullet's
+        rotation matrix, cheaper than converting the quaternion sample by sample).
+        """
         if not (np.all(np.isfinite(base_position)) and np.all(np.isfinite(base_orientation))):
             return "the simulation state became NaN or infinite (a diverging simulation is a failure)"
-        drop = self.z_plan[k] - base_position[2]
+        drop = self.z_plan[k] - float(base_position[2])
         if drop > self.height_margin:
             return f"base {drop:.2f} m below the plan (threshold {self.height_margin:.2f} m)"
-        a = float(tilt(base_orientation, self.quat_plan[k]))
-        if a > self.max_tilt:
-            return f"trunk tilted {np.degrees(a):.0f} deg from the plan (threshold {FALL_TILT_DEG:.0f} deg)"
+        zx, zy, zz = base_z_axis if base_z_axis is not None else _z_axis(base_orientation).tolist()
+        px, py, pz = self.z_axis_plan[k]
+        c = px * zx + py * zy + pz * zz
+        if c < self.min_cos_tilt:
+            a = math.degrees(math.acos(max(-1.0, min(1.0, c))))
+            return f"trunk tilted {a:.0f} deg from the plan (threshold {FALL_TILT_DEG:.0f} deg)"
         return ""
 
 
@@ -130,10 +142,11 @@ def judge(plan, rec) -> tuple[Verdict, dict[str, np.ndarray]]:
     """Compute the verdict and the per-sample series it rests on (tilt, slips)."""
     sim = rec.simulated.copy()
     fell = bool(np.isfinite(rec.fell_at))
+    # the metrics leave out the fall: the samples from the one where it was detected on
     before = sim & (rec.time < rec.fell_at) if fell else sim
-    if not before.any():
-        before = sim
-    last = int(np.flatnonzero(sim)[-1])
+    if not before.any():  # fallen at the first sample: nothing before it
+        before = sim & (np.arange(plan.n) == int(np.flatnonzero(sim)[0]))
+    last = int(np.flatnonzero(before)[-1])
     tilt_series = np.full(plan.n, np.nan)
     tilt_series[sim] = tilt(rec.base_orientation[sim], plan.q[sim, 3:7])
     err = rec.base_position[last] - plan.q[last, :3]
@@ -162,7 +175,7 @@ def judge(plan, rec) -> tuple[Verdict, dict[str, np.ndarray]]:
     verdict = Verdict(
         fell=fell, fell_at=float(rec.fell_at), fall_reason=rec.fall_reason, final_time=float(plan.time[last]),
         final_base_error=err, final_yaw_error=yaw_err,
-        max_tilt=float(np.nanmax(tilt_series[sim])),
+        max_tilt=float(np.nanmax(tilt_series[before])),
         max_cop_zmp=max_d, rms_cop_zmp=rms_d, max_cop_zmp_time=t_d,
         max_slip=max_slip, max_slip_side=slip_side, max_slip_time=slip_t,
     )

@@ -37,6 +37,7 @@ class Sample:
     sole_position: dict[str, np.ndarray]  # side → (3,) sole frame origin [m]
     sole_yaw: dict[str, float]  # side → yaw of the sole frame [rad]
     joint_positions: np.ndarray  # (n_joints,) [rad]
+    base_z_axis: tuple[float, float, float] = (0.0, 0.0, 1.0)  # the base's z axis in the world
 
 
 class World:
@@ -114,6 +115,8 @@ class World:
             raise RobotFileError(f"joint(s) {', '.join(bad)} are not revolute or prismatic in pybullet")
         #: effort limits from the URDF [N·m]
         self.effort = np.array([info[i][10] for i in self.joint_indices], float)
+        self._effort_list = self.effort.tolist()
+        self.set_gains(0.1, 1.0)
         self.lower = np.array([info[i][8] for i in self.joint_indices], float)
         self.upper = np.array([info[i][9] for i in self.joint_indices], float)
         self.sole_links: dict[str, int] = {}
@@ -184,13 +187,21 @@ class World:
 
     # ------------------------------------------------------------------ control
 
-    def hold_position(self, q_target: np.ndarray, v_target: np.ndarray, kp: float, kd: float) -> None:
-        """Joint position control (pybullet's velocity-level motor), bounded by the URDF efforts."""
+    def set_gains(self, kp: float, kd: float) -> None:
+        """The motor gains of :meth:`hold_position` (pybullet's ``positionGain``, ``velocityGain``)."""
+        n = len(self.joint_indices)
+        self._gains = ([kp] * n, [kd] * n)
+
+    def hold_position(self, q_target, v_target) -> None:
+        """Joint position control (pybullet's velocity-level motor), bounded by the URDF efforts.
+
+        Targets are sequences of floats (lists are read fastest by pybullet), one per joint.
+        """
         p = self.p
         p.setJointMotorControlArray(self.body, self.joint_indices, p.POSITION_CONTROL,
                                     targetPositions=q_target, targetVelocities=v_target,
-                                    forces=self.effort, positionGains=[kp] * len(self.joint_indices),
-                                    velocityGains=[kd] * len(self.joint_indices), physicsClientId=self.client)
+                                    forces=self._effort_list, positionGains=self._gains[0],
+                                    velocityGains=self._gains[1], physicsClientId=self.client)
 
     def disable_motors(self) -> None:
         """Switch off pybullet's default velocity motors (needed before torque control)."""
@@ -254,8 +265,10 @@ class World:
         sampled at the plan's rate would see; instantaneous solver forces chatter.
         """
         p, c, b = self.p, self.client, self.body
-        base_pos, base_orn = self.base_pose()
-        inertial_pos = np.array(p.getBasePositionAndOrientation(b, physicsClientId=c)[0])
+        inertial = p.getBasePositionAndOrientation(b, physicsClientId=c)
+        pos, orn = p.multiplyTransforms(*inertial, *self._base_inertial_inv)
+        base_pos, base_orn = np.array(pos), np.array(orn)
+        inertial_pos = inertial[0]
         states = p.getLinkStates(b, self.links, physicsClientId=c)
         link_com = np.array([inertial_pos] + [s[0] for s in states])
         com = self.masses @ link_com / self.mass
@@ -283,8 +296,9 @@ class World:
         other = self._acc_other / steps
         self.reset_contacts()
         qj = np.array([s[0] for s in p.getJointStates(b, self.joint_indices, physicsClientId=c)])
+        m = p.getMatrixFromQuaternion(orn)  # row-major 3 x 3
         return Sample(base_pos, base_orn, com, force, cop, cop_total, float(n_total), float(other), sole_pos,
-                      sole_yaw, qj)
+                      sole_yaw, qj, (m[2], m[5], m[8]))
 
     def close(self) -> None:
         with contextlib.suppress(Exception):  # already disconnected
