@@ -35,7 +35,7 @@ class TerminalLine:
         self.stream = stream or sys.stderr
         self.min_interval = min_interval
         self.drawn = False
-        self._last = float("-inf")
+        self.last = float("-inf")
         self._lock = threading.Lock()
 
     @classmethod
@@ -49,9 +49,9 @@ class TerminalLine:
             return False
         now = time.perf_counter()
         with self._lock:
-            if not force and self.drawn and now - self._last < self.min_interval:
+            if not force and self.drawn and now - self.last < self.min_interval:
                 return False
-            self._last = now
+            self.last = now
             self.stream.write(ERASE + text)
             self.stream.flush()
             self.drawn = True

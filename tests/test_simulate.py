@@ -233,7 +233,10 @@ def test_interrupted_run_leaves_nothing(tmp_path):
     src = tb.build_talos(tmp_path / "long.h5", "sway", duration=6.0)
     before = digest(src)
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "HWPG_DEBUG")}
-    proc = subprocess.Popen([sys.executable, "-m", "hwpg_cli", "simulate", str(src)], cwd=REPO, env=env,
+    # the slowest settings (1 ms steps, a motor on every joint: 3-6 s of replay), so that the signal
+    # comes during the replay, not during the writing (which it lets finish)
+    proc = subprocess.Popen([sys.executable, "-m", "hwpg_cli", "simulate", str(src), "--dt", "0.001",
+                             "--still-joints", "motor"], cwd=REPO, env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     time.sleep(2.0)
     proc.send_signal(signal.SIGTERM)

@@ -145,7 +145,7 @@ def test_progress_line_counts_done_failed_rate_and_time_left():
     bar = BatchProgress(4, "plans", enabled=True, stream=stream)
     bar.t0 -= 2.0  # two seconds ago
     bar.update(row(0))
-    bar.last -= 1.0  # redraw now (the line is redrawn at most every 0.2 s)
+    bar.terminal.last -= 1.0  # redraw now (the line is redrawn at most every 0.2 s)
     bar.update(row(3))
     last = stream.getvalue().split("\r\033[K")[-1]
     assert "2/4" in last and "1 failed" in last

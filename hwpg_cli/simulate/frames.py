@@ -147,7 +147,8 @@ def robot_box(world, base: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     if rows.size == 0:
         raise RuntimeError("the robot is not in the calibration image")  # cannot happen: it is in front
     w, h = size
-    ndc = np.column_stack([2 * (cols + 0.5) / w - 1, 1 - 2 * (rows + 0.5) / h, 2 * depth[rows, cols] - 1,
+    # normalised device coordinates of the pixel centres (image rows go down, y up)
+    ndc = np.column_stack([(2 * cols + 1) / w - 1, 1 - (2 * rows + 1) / h, 2 * depth[rows, cols] - 1,
                            np.ones(rows.size)])
     points = ndc @ inverse.T
     points = points[:, :3] / points[:, 3:]
