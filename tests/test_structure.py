@@ -18,11 +18,8 @@ MAX_FUNCTION_LINES = 60
 CODE_DIRS = ("hwpg_cli", "benchmarks", "examples")
 
 #: today's offenders, "path" for a module and "path::function" for a function; shrink it, never grow it
-ALLOWED: frozenset[str] = frozenset({
-    "hwpg_cli/plot/data.py::_load",
-    "hwpg_cli/plot/topview.py::draw_top_view",
-    "hwpg_cli/posture/leg_ik.py::from_model",
-})
+#: (empty since every oversized module and function was split)
+ALLOWED: frozenset[str] = frozenset()
 
 
 def _sources(root: Path = ROOT) -> list[Path]:

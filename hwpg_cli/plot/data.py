@@ -110,36 +110,15 @@ def _load(f, path: Path) -> PlotData:
     if time.ndim != 1 or time.shape[0] < 1:
         raise TrajectoryFileError("/time is not a non-empty vector")
     n = time.shape[0]
-    multibody = bool(f.attrs.get("multibody", False))
-    feet = {s: read(f, f"feet/{s}/position", n, 3) for s in SIDES}
-    contact = None
-    if all(f"feet/{s}/contact" in f for s in SIDES):
-        contact = {s: read(f, f"feet/{s}/contact", n, dtype=bool) for s in SIDES}
-    pitch = None
-    if all(f"feet/{s}/pitch" in f for s in SIDES):
-        pitch = {s: read(f, f"feet/{s}/pitch", n) for s in SIDES}
-    fs_pos = read(f, "footsteps/position", None, 3)
-    m = fs_pos.shape[0]
-    g = f["footsteps"]
-    sole = None
-    if all(k in g.attrs for k in ("sole_xmin", "sole_xmax", "sole_ymin", "sole_ymax")):
-        xmin, xmax, ymin, ymax = (float(g.attrs[k]) for k in ("sole_xmin", "sole_xmax", "sole_ymin", "sole_ymax"))
-        sole = (xmin, xmax, ymin, ymax)
-    footsteps = Footsteps(
-        position=fs_pos,
-        yaw=read(f, "footsteps/yaw", m) if "footsteps/yaw" in f else np.zeros(m),
-        side=read(f, "footsteps/side", m, dtype=int) if "footsteps/side" in f else np.zeros(m, int),
-        t_land=read(f, "footsteps/t_land", m) if "footsteps/t_land" in f else np.full(m, np.nan),
-        t_liftoff=read(f, "footsteps/t_liftoff", m) if "footsteps/t_liftoff" in f else np.full(m, np.nan),
-        sole=sole,
-    )
+    feet, contact, pitch = _feet(f, n)
+    footsteps = _footsteps(f)  # read before the rest, as the first error a file has is the one said
     data = PlotData(
         path=path,
         script_name=text(f.attrs.get("script_name", path.name)),
         robot=text(f.attrs.get("robot", "?")),
         algorithm=text(f.attrs.get("zmp_algorithm", "")),
         stages=int(f.attrs.get("stages", 1)),
-        multibody=multibody,
+        multibody=bool(f.attrs.get("multibody", False)),
         time=time,
         com=read(f, "com/position", n, 3),
         zmp_ref=read(f, "zmp/reference", n, 2),
@@ -158,18 +137,61 @@ def _load(f, path: Path) -> PlotData:
         data.joints = _leg_joints(f, q, data)
     if "simulation" in f:
         data.simulation = _simulation(f["simulation"], n, data)
-    if "obstacles/corners" in f:
-        corners = read(f, "obstacles/corners", None)
-        if corners.ndim != 3 or corners.shape[1:] != (8, 3):
-            raise TrajectoryFileError(f"/obstacles/corners has shape {corners.shape}, expected (K, 8, 3)")
-        data.obstacles = corners
-    if "pbw/polygons" in f and "pbw/vertex_count" in f:
-        polys = read(f, "pbw/polygons", None)
-        count = read(f, "pbw/vertex_count", polys.shape[0], dtype=int)
-        if polys.ndim != 3 or polys.shape[2] != 2 or (count < 0).any() or (count > polys.shape[1]).any():
-            raise TrajectoryFileError(f"/pbw/polygons {polys.shape} and /pbw/vertex_count do not match")
-        data.pbw_polygons = [polys[i, :c] for i, c in enumerate(count) if c >= 3]
+    data.obstacles = _obstacles(f)
+    data.pbw_polygons = _pbw_polygons(f)
     return data
+
+
+def _feet(f, n: int) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray] | None, dict[str, np.ndarray] | None]:
+    """The feet's (n, 3) positions [m], and their contact flags and pitch [rad] when the file has them."""
+    feet = {s: read(f, f"feet/{s}/position", n, 3) for s in SIDES}
+    contact = None
+    if all(f"feet/{s}/contact" in f for s in SIDES):
+        contact = {s: read(f, f"feet/{s}/contact", n, dtype=bool) for s in SIDES}
+    pitch = None
+    if all(f"feet/{s}/pitch" in f for s in SIDES):
+        pitch = {s: read(f, f"feet/{s}/pitch", n) for s in SIDES}
+    return feet, contact, pitch
+
+
+def _footsteps(f) -> Footsteps:
+    """/footsteps, with the sole rectangle of its attributes when they are all there."""
+    fs_pos = read(f, "footsteps/position", None, 3)
+    m = fs_pos.shape[0]
+    g = f["footsteps"]
+    sole = None
+    if all(k in g.attrs for k in ("sole_xmin", "sole_xmax", "sole_ymin", "sole_ymax")):
+        xmin, xmax, ymin, ymax = (float(g.attrs[k]) for k in ("sole_xmin", "sole_xmax", "sole_ymin", "sole_ymax"))
+        sole = (xmin, xmax, ymin, ymax)
+    return Footsteps(
+        position=fs_pos,
+        yaw=read(f, "footsteps/yaw", m) if "footsteps/yaw" in f else np.zeros(m),
+        side=read(f, "footsteps/side", m, dtype=int) if "footsteps/side" in f else np.zeros(m, int),
+        t_land=read(f, "footsteps/t_land", m) if "footsteps/t_land" in f else np.full(m, np.nan),
+        t_liftoff=read(f, "footsteps/t_liftoff", m) if "footsteps/t_liftoff" in f else np.full(m, np.nan),
+        sole=sole,
+    )
+
+
+def _obstacles(f) -> np.ndarray | None:
+    """(K, 8, 3) corners [m] of the obstacles of a step-over plan, or None."""
+    if "obstacles/corners" not in f:
+        return None
+    corners = read(f, "obstacles/corners", None)
+    if corners.ndim != 3 or corners.shape[1:] != (8, 3):
+        raise TrajectoryFileError(f"/obstacles/corners has shape {corners.shape}, expected (K, 8, 3)")
+    return corners
+
+
+def _pbw_polygons(f) -> list[np.ndarray] | None:
+    """The PBW QP's constraint polygons [m] (those of at least three vertices), or None."""
+    if "pbw/polygons" not in f or "pbw/vertex_count" not in f:
+        return None
+    polys = read(f, "pbw/polygons", None)
+    count = read(f, "pbw/vertex_count", polys.shape[0], dtype=int)
+    if polys.ndim != 3 or polys.shape[2] != 2 or (count < 0).any() or (count > polys.shape[1]).any():
+        raise TrajectoryFileError(f"/pbw/polygons {polys.shape} and /pbw/vertex_count do not match")
+    return [polys[i, :c] for i, c in enumerate(count) if c >= 3]
 
 
 def _leg_joints(f, q: np.ndarray, data: PlotData) -> Joints | None:

@@ -31,9 +31,6 @@ def draw_top_view(fig, data, ax=None, numbers: bool = True) -> list[str]:
     And what a plan has besides: the obstacle's footprint (step-over plans), the QP's
     constraint polygons (PBW plans).
     """
-    from matplotlib.colors import to_rgba
-    from matplotlib.patches import Polygon
-
     notes = []
     own = ax is None
     if own:
@@ -41,37 +38,12 @@ def draw_top_view(fig, data, ax=None, numbers: bool = True) -> list[str]:
     fs = data.footsteps
     if fs.sole is None:
         notes.append("no sole rectangle in /footsteps (footprints drawn as points)")
-    labelled = set()
-    if fs.sole is not None:
-        for n, (i, j) in enumerate(double_support_pairs(fs)):
-            hull = convex_hull(np.vstack([sole_corners(fs.position[i], fs.yaw[i], fs.sole),
-                                          sole_corners(fs.position[j], fs.yaw[j], fs.sole)]))
-            ax.add_patch(Polygon(hull, closed=True, facecolor=(0.5, 0.5, 0.5, 0.07), edgecolor=(0.3, 0.3, 0.3, 0.7),
-                                 lw=0.8, ls="--", label="double-support polygon" if n == 0 else None, zorder=1))
-        for k in range(fs.position.shape[0]):
-            side = "left" if fs.side[k] > 0 else "right"
-            corners = sole_corners(fs.position[k], fs.yaw[k], fs.sole)
-            ax.add_patch(Polygon(corners, closed=True, facecolor=to_rgba(COLORS[side], 0.10),
-                                 edgecolor=COLORS[side], lw=1.4,
-                                 label=f"{side} footprint" if side not in labelled else None, zorder=2))
-            labelled.add(side)
-            if numbers:  # in the heel half, clear of the ZMP that sits near the sole frame
-                heel = 0.5 * (corners[0] + corners[3]) * 0.7 + corners.mean(axis=0) * 0.3
-                ax.annotate(str(k + 1), heel, ha="center", va="center", fontsize="small", color=COLORS[side],
-                            fontweight="bold", zorder=6)
-    else:
         for side, code in (("left", 1), ("right", -1)):
             m = fs.side == code
             ax.plot(fs.position[m, 0], fs.position[m, 1], "s", color=COLORS[side], label=f"{side} footstep")
-    for n, poly in enumerate(data.pbw_polygons or ()):
-        ax.add_patch(Polygon(poly, closed=True, fill=False, edgecolor=COLORS["zmp_ref"], lw=0.6, ls=":",
-                             label="PBW constraint polygon" if n == 0 else None, zorder=2))
-    if data.obstacles is not None:
-        for n, box in enumerate(data.obstacles):
-            ax.add_patch(Polygon(box[:4, :2], closed=True, facecolor=(0.35, 0.25, 0.15, 0.35), hatch="//",
-                                 edgecolor=(0.35, 0.25, 0.15), lw=1.2,
-                                 label=f"obstacle ({box[4:, 2].max() - box[:4, 2].min():.2f} m high)" if n == 0
-                                 else None, zorder=1))
+    else:
+        _draw_footprints(ax, fs, numbers)
+    _draw_plan_shapes(ax, data)
     label = "ZMP reference" + (" (planned by the QP)" if data.pbw_polygons else "")
     ax.plot(data.zmp_ref[:, 0], data.zmp_ref[:, 1], color=COLORS["zmp_ref"], lw=1.6, label=label, zorder=3)
     if data.zmp_mb is not None:
@@ -89,3 +61,41 @@ def draw_top_view(fig, data, ax=None, numbers: bool = True) -> list[str]:
         legend(ax, loc="best")
         suptitle(fig, data, "footprints, support polygons, ZMP and CoM")
     return notes
+
+
+def _draw_footprints(ax, fs, numbers: bool) -> None:
+    """The double-support polygons, then each footprint (numbered in the heel half when ``numbers``)."""
+    from matplotlib.colors import to_rgba
+    from matplotlib.patches import Polygon
+
+    for n, (i, j) in enumerate(double_support_pairs(fs)):
+        hull = convex_hull(np.vstack([sole_corners(fs.position[i], fs.yaw[i], fs.sole),
+                                      sole_corners(fs.position[j], fs.yaw[j], fs.sole)]))
+        ax.add_patch(Polygon(hull, closed=True, facecolor=(0.5, 0.5, 0.5, 0.07), edgecolor=(0.3, 0.3, 0.3, 0.7),
+                             lw=0.8, ls="--", label="double-support polygon" if n == 0 else None, zorder=1))
+    labelled = set()
+    for k in range(fs.position.shape[0]):
+        side = "left" if fs.side[k] > 0 else "right"
+        corners = sole_corners(fs.position[k], fs.yaw[k], fs.sole)
+        ax.add_patch(Polygon(corners, closed=True, facecolor=to_rgba(COLORS[side], 0.10),
+                             edgecolor=COLORS[side], lw=1.4,
+                             label=f"{side} footprint" if side not in labelled else None, zorder=2))
+        labelled.add(side)
+        if numbers:  # in the heel half, clear of the ZMP that sits near the sole frame
+            heel = 0.5 * (corners[0] + corners[3]) * 0.7 + corners.mean(axis=0) * 0.3
+            ax.annotate(str(k + 1), heel, ha="center", va="center", fontsize="small", color=COLORS[side],
+                        fontweight="bold", zorder=6)
+
+
+def _draw_plan_shapes(ax, data) -> None:
+    """The PBW QP's constraint polygons and the obstacles' footprints, when the plan has them."""
+    from matplotlib.patches import Polygon
+
+    for n, poly in enumerate(data.pbw_polygons or ()):
+        ax.add_patch(Polygon(poly, closed=True, fill=False, edgecolor=COLORS["zmp_ref"], lw=0.6, ls=":",
+                             label="PBW constraint polygon" if n == 0 else None, zorder=2))
+    for n, box in enumerate(data.obstacles if data.obstacles is not None else ()):
+        ax.add_patch(Polygon(box[:4, :2], closed=True, facecolor=(0.35, 0.25, 0.15, 0.35), hatch="//",
+                             edgecolor=(0.35, 0.25, 0.15), lw=1.2,
+                             label=f"obstacle ({box[4:, 2].max() - box[:4, 2].min():.2f} m high)" if n == 0
+                             else None, zorder=1))

@@ -59,65 +59,14 @@ class LegGeometry:
         ankle roll.  ``tol`` [m or unit-vector components] bounds every structural check.
         """
         names = tuple(joint_names)
-        if len(names) != 6:
-            raise LegStructureError(f"a leg needs 6 joints, got {len(names)}: {names}")
-        ids = []
-        for name in names:
-            if not model.existJointName(name):
-                raise LegStructureError(f"no joint named {name!r} in the model")
-            ids.append(model.getJointId(name))
-        for prev, jid in zip(ids, ids[1:]):
-            if model.parents[jid] != prev:
-                raise LegStructureError(f"{model.names[jid]} is not a child of {model.names[prev]}")
-        if not model.existFrame(sole_frame):
-            raise LegStructureError(f"no frame named {sole_frame!r} in the model")
-        frame = model.frames[model.getFrameId(sole_frame)]
-        if frame.parentJoint != ids[-1]:
-            raise LegStructureError(f"frame {sole_frame!r} is not attached to {names[-1]}")
-
-        # Joint frames and axes at q = 0 in the parent frame (revolute: identity motion at 0).
-        oM, origins, axes = pin.SE3.Identity(), [], []
-        for jid in ids:
-            joint = model.joints[jid]
-            kind = joint.shortname().removeprefix("JointModel")
-            if kind in ("RX", "RY", "RZ"):
-                axis = _AXES[kind[1]]
-            elif kind == "RevoluteUnaligned":
-                axis = np.asarray(joint.extract().axis, dtype=float)
-            else:
-                raise LegStructureError(f"{model.names[jid]} is a {kind} joint, not a bounded revolute one")
-            oM = oM * model.jointPlacements[jid]
-            origins.append(oM.translation.copy())
-            axes.append(oM.rotation @ axis / np.linalg.norm(axis))
-        oM_sole = oM * frame.placement
-
+        ids, frame = _chain(model, names, sole_frame)
+        origins, axes, oM_sole = _axes_at_zero(model, ids, frame)
         hip = _lines_meet(origins[:3], axes[:3], tol, "hip yaw, roll and pitch axes")
         ankle = _lines_meet(origins[4:], axes[4:], tol, "ankle pitch and roll axes")
         # Knee: the point of its axis closest to the hip centre.
         knee = origins[3] + axes[3] * np.dot(hip - origins[3], axes[3])
-        up = hip - knee
-        thigh = float(np.linalg.norm(up))
-        if thigh < tol:
-            raise LegStructureError("the knee axis passes through the hip centre")
-        ez = up / thigh
-        if np.linalg.norm(np.cross(axes[0], ez)) > tol:
-            raise LegStructureError(
-                "at q = 0 the thigh (hip centre -> knee axis) is not along the hip yaw axis"
-            )
-        ex = np.cross(axes[2], ez)
-        if abs(np.linalg.norm(ex) - 1.0) > tol:
-            raise LegStructureError("the hip pitch axis is not perpendicular to the thigh")
-        # Orient the canonical x with the base's forward so that theta_knee >= 0 is knee-forward.
-        if ex[0] < 0.0:
-            ex = -ex
-        leg_rot = np.column_stack([ex, np.cross(ez, ex), ez])
-        expected = (2, 0, 1, 1, 1, 0)  # canonical axis of each joint: z x y y y x
-        signs = np.array([np.dot(a, leg_rot[:, k]) for a, k in zip(axes, expected)])
-        if np.any(np.abs(np.abs(signs) - 1.0) > tol):
-            raise LegStructureError(
-                f"joint axes in the leg frame are {np.round(signs, 6)} along z x y y y x: "
-                "not yaw-roll-pitch / pitch / pitch-roll"
-            )
+        thigh = float(np.linalg.norm(hip - knee))
+        leg_rot, signs = _leg_frame(axes, hip, knee, tol)
         shank_vec = leg_rot.T @ (ankle - knee)
         if np.hypot(shank_vec[0], shank_vec[1]) > tol or shank_vec[2] > -tol:
             raise LegStructureError(f"the ankle centre is not straight below the knee at q = 0 ({shank_vec})")
@@ -143,6 +92,76 @@ class LegGeometry:
     def within_limits(self, q: np.ndarray, tol: float = 0.0) -> np.ndarray:
         """(N,) bool: every joint of ``q`` (N, 6) [rad] inside its limits widened by ``tol``."""
         return np.all((q >= self.lower - tol) & (q <= self.upper + tol), axis=-1)
+
+
+def _chain(model: pin.Model, names: tuple[str, ...], sole_frame: str) -> tuple[list[int], pin.Frame]:
+    """The joint ids of the 6 named joints, each the child of the one before, and the sole frame on the last."""
+    if len(names) != 6:
+        raise LegStructureError(f"a leg needs 6 joints, got {len(names)}: {names}")
+    ids = []
+    for name in names:
+        if not model.existJointName(name):
+            raise LegStructureError(f"no joint named {name!r} in the model")
+        ids.append(model.getJointId(name))
+    for prev, jid in zip(ids, ids[1:]):
+        if model.parents[jid] != prev:
+            raise LegStructureError(f"{model.names[jid]} is not a child of {model.names[prev]}")
+    if not model.existFrame(sole_frame):
+        raise LegStructureError(f"no frame named {sole_frame!r} in the model")
+    frame = model.frames[model.getFrameId(sole_frame)]
+    if frame.parentJoint != ids[-1]:
+        raise LegStructureError(f"frame {sole_frame!r} is not attached to {names[-1]}")
+    return ids, frame
+
+
+def _axes_at_zero(model: pin.Model, ids: list[int], frame: pin.Frame
+                  ) -> tuple[list[np.ndarray], list[np.ndarray], pin.SE3]:
+    """Joint origins [m] and unit axes at q = 0 in the parent frame (revolute: identity motion at 0),
+    and the sole frame's placement there."""
+    oM, origins, axes = pin.SE3.Identity(), [], []
+    for jid in ids:
+        joint = model.joints[jid]
+        kind = joint.shortname().removeprefix("JointModel")
+        if kind in ("RX", "RY", "RZ"):
+            axis = _AXES[kind[1]]
+        elif kind == "RevoluteUnaligned":
+            axis = np.asarray(joint.extract().axis, dtype=float)
+        else:
+            raise LegStructureError(f"{model.names[jid]} is a {kind} joint, not a bounded revolute one")
+        oM = oM * model.jointPlacements[jid]
+        origins.append(oM.translation.copy())
+        axes.append(oM.rotation @ axis / np.linalg.norm(axis))
+    return origins, axes, oM * frame.placement
+
+
+def _leg_frame(axes: list[np.ndarray], hip: np.ndarray, knee: np.ndarray, tol: float
+               ) -> tuple[np.ndarray, np.ndarray]:
+    """The canonical leg frame (columns: forward, pitch axis, up) and each joint axis along its canonical
+    axis (±1), or LegStructureError where the leg is not hip yaw-roll-pitch / knee / ankle pitch-roll."""
+    up = hip - knee
+    thigh = float(np.linalg.norm(up))
+    if thigh < tol:
+        raise LegStructureError("the knee axis passes through the hip centre")
+    ez = up / thigh
+    if np.linalg.norm(np.cross(axes[0], ez)) > tol:
+        raise LegStructureError(
+            "at q = 0 the thigh (hip centre -> knee axis) is not along the hip yaw axis"
+        )
+    ex = np.cross(axes[2], ez)
+    if abs(np.linalg.norm(ex) - 1.0) > tol:
+        raise LegStructureError("the hip pitch axis is not perpendicular to the thigh")
+    # Orient the canonical x with the base's forward so that theta_knee >= 0 is knee-forward.
+    if ex[0] < 0.0:
+        ex = -ex
+    leg_rot = np.column_stack([ex, np.cross(ez, ex), ez])
+    expected = (2, 0, 1, 1, 1, 0)  # canonical axis of each joint: z x y y y x
+    signs = np.array([np.dot(a, leg_rot[:, k]) for a, k in zip(axes, expected)])
+    if np.any(np.abs(np.abs(signs) - 1.0) > tol):
+        raise LegStructureError(
+            f"joint axes in the leg frame are {np.round(signs, 6)} along z x y y y x: "
+            "not yaw-roll-pitch / pitch / pitch-roll"
+        )
+    return leg_rot, signs
 
 
 @dataclass(frozen=True, eq=False)
