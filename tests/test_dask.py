@@ -1,9 +1,11 @@
 """Batches on a real Dask cluster: a ``dask scheduler`` and two ``dask worker`` processes on 127.0.0.1.
 
-Checked against local runs of the same batches: the summary rows and the files'
-datasets (bit for bit), a worker killed midway, Ctrl-C on the client, an
-unreachable scheduler, the robot built once per worker. Behind the ``dask``
-marker (CI runs it; ``-m 'not dask'`` skips it).
+Checked against a local run of the same sweep: one sweep of 24 plans, 4 of which
+stand and are replayed (``--simulate``), with a worker killed in the middle of it,
+gives the local run's summary rows and files (bit for bit); Ctrl-C on the client,
+an unreachable scheduler, the robot built once per worker. One cluster serves
+every test of the module (starting one takes seconds); the walks are one or two
+steps. Behind the ``dask`` marker (CI runs it; ``-m 'not dask'`` skips it).
 """
 
 from __future__ import annotations
@@ -26,9 +28,10 @@ pytestmark = pytest.mark.dask
 distributed = pytest.importorskip("distributed")
 
 GOOD = ":stepseq 0.0 -0.085 0.0 0.2 0.17 0.0 0.0 -0.17 0.0\n"
-FAR = ":stepseq 0.0 -0.085 0.0 0.6 0.17 0.0 0.0 -0.17 0.0\n"   # unreachable: exit 3
 TYPO = ":stepheigth 0.05\n" + GOOD                              # bad input: exit 2
 ONE_STEP = ":stepseq 0.0 -0.085 0.0 0.2 0.17 0.0\n"                # the shortest walk to replay
+#: steps of 0.65 to 0.8 m, out of Talos' reach: rejected while planning (exit 3), so no file and no replay
+FAR = {f"far{i}": f":stepseq 0.0 -0.085 0.0 {0.65 + 0.05 * i:g} 0.17 0.0\n" for i in range(4)}
 #: attributes that say when or how fast, and HDF5's dimension-scale references (addresses in the file)
 CLOCK = {"created", "wall_time", "DIMENSION_LIST", "REFERENCE_LIST"}
 
@@ -59,8 +62,8 @@ def cluster(tmp_path_factory):
 @pytest.fixture
 def client_dir(tmp_path):
     """The client's folder: its scripts (relative names; the workers run elsewhere) and output folders."""
-    for name, text in (("a", GOOD), ("b", GOOD.replace("0.2 0.17", "0.15 0.17")), ("far", FAR), ("typo", TYPO),
-                       ("one", ONE_STEP)):
+    for name, text in (("a", GOOD), ("b", GOOD.replace("0.2 0.17", "0.15 0.17")), ("typo", TYPO), ("one", ONE_STEP),
+                       *FAR.items()):
         (tmp_path / f"{name}.txt").write_text(text)
     for sub in ("local", "cluster"):
         (tmp_path / sub).mkdir()
@@ -139,23 +142,6 @@ def test_a_local_batch_does_not_import_dask(client_dir):
     assert r.stdout.splitlines()[-2:] == ["BatchFailed", "[]"], r.stdout + r.stderr
 
 
-def test_plan_and_simulate_sweep_on_the_cluster_is_the_local_one(cluster, client_dir):
-    sweep = ("one.txt", "--sweep", "stepheight=0.03,0.06", "--sweep", "singlesupporttime=0.7,0.8", "--simulate")
-    local = hwpg("plan", *sweep, "-o", "local/", "-j", "2", "-q", "--summary", "local/s.json", cwd=client_dir)
-    remote = hwpg("plan", *sweep, "-o", "cluster/", "--scheduler", cluster.address, "--summary", "cluster/s.json",
-                  cwd=client_dir)
-    (lc, _, lerr), (rc, rout, rerr) = finish(local), finish(remote)
-    assert lc == rc == 0, lerr + rerr
-    rows = assert_same_rows(client_dir / "local/s.json", client_dir / "cluster/s.json")
-    assert len(rows) == 4 and {r["simulation"] for r in rows} == {"stood"}
-    assert all(r["validation"] for r in rows)  # the plan's verdict is in each row too
-    assert "simulation" in rout and "validation" in rout  # the table's columns
-    assert rerr == "", "nothing on stderr when all stood and stderr is piped (no progress line)"
-    assert_same_files(client_dir / "local", client_dir / "cluster")
-    with h5py.File(client_dir / "cluster" / "one_stepheight=0.06_singlesupporttime=0.8.h5") as f:
-        assert "simulation" in f and "validation" in f
-
-
 def test_ctrl_c_cancels_the_remaining_jobs_and_leaves_no_file(cluster, client_dir):
     proc = hwpg("plan", "one.txt", "--sweep", "stepheight=0.02:0.09:0.01", "--simulate", "-o", "cluster/",
                 "--scheduler", cluster.address, "--summary", "cluster/s.json", cwd=client_dir)
@@ -179,14 +165,17 @@ def test_ctrl_c_cancels_the_remaining_jobs_and_leaves_no_file(cluster, client_di
         assert c.run_on_scheduler(lambda dask_scheduler: len(dask_scheduler.tasks)) == 0
 
 
-def test_a_killed_worker_loses_nothing_and_the_sweep_is_the_local_one(cluster, client_dir):
+def test_a_worker_killed_in_a_sweep_with_replays_loses_nothing_and_it_is_the_local_sweep(cluster, client_dir):
     from hwpg_cli.batch.work import robot_loads
 
-    batch = ("a.txt", "b.txt", "far.txt", "typo.txt", "--sweep", "stepheight=0.03:0.08:0.01")  # 4 x 6 = 24 jobs
+    # 6 scripts x 4 = 24 plans: one.txt's 4 stand and are replayed, the 16 out of reach are rejected while
+    # planning (no file to replay), typo.txt's 4 are bad input; the replays come in the middle of the sweep
+    batch = ("far0.txt", "far1.txt", "one.txt", "far2.txt", "typo.txt", "far3.txt",
+             "--sweep", "stepheight=0.03,0.06", "--sweep", "singlesupporttime=0.7,0.8", "--simulate")
     local = hwpg("plan", *batch, "-o", "local/", "-j", "2", "-q", "--summary", "local/s.json", cwd=client_dir)
     lc, _, lerr = finish(local)
     assert lc == 2, lerr  # bad input (typo) outranks the rejections (far)
-    remote = hwpg("plan", *batch, "-o", "cluster/", "--scheduler", cluster.address, "-q",
+    remote = hwpg("plan", *batch, "-o", "cluster/", "--scheduler", cluster.address,
                   "--summary", "cluster/s.json", cwd=client_dir)
     with cluster.client() as c:
         w1 = next(a for a, w in c.scheduler_info()["workers"].items() if w["name"] == "w1")
@@ -195,17 +184,23 @@ def test_a_killed_worker_loses_nothing_and_the_sweep_is_the_local_one(cluster, c
                                                    and c.processing().get(w1)):
             time.sleep(0.05)
         jobs_on_w1 = len(c.processing().get(w1, ()))
-    cluster.kill("w1")  # with jobs on it, some files written
+    cluster.kill("w1")  # with jobs on it, the first replayed file written
     written_before_kill = len(list((client_dir / "cluster").glob("*.h5")))
-    rc, _, rerr = finish(remote)
-    assert 0 < written_before_kill < 12 and jobs_on_w1 > 0, "the worker was killed midway, with jobs"
+    rc, rout, rerr = finish(remote)
+    assert 0 < written_before_kill < 4 and jobs_on_w1 > 0, "the worker was killed midway, with jobs"
     assert rc == 2, rerr
     rows = assert_same_rows(client_dir / "local/s.json", client_dir / "cluster/s.json")
-    assert len(rows) == 24 and sum(r["exit_code"] == 0 for r in rows) == 12
+    assert len(rows) == 24 and sum(r["exit_code"] == 0 for r in rows) == 4
     assert {r["verdict"] for r in rows} == {"ok", "rejected", "bad input"}  # failures are rows
-    assert rerr.strip().splitlines()[-1] == "hwpg: error: 12 of 24 plans failed"
-    assert "\r" not in rerr and "Traceback" not in rerr
+    stood = [r for r in rows if r["simulation"]]
+    assert [Path(r["script"]).name for r in stood] == ["one.txt"] * 4  # every plan made was replayed
+    assert {r["simulation"] for r in stood} == {"stood"} and all(r["validation"] for r in stood)
+    assert "simulation" in rout and "validation" in rout  # the table's columns
+    assert rerr.strip().splitlines()[-1] == "hwpg: error: 20 of 24 plans failed"
+    assert "\r" not in rerr and "Traceback" not in rerr  # no progress line when stderr is piped
     assert_same_files(client_dir / "local", client_dir / "cluster")
+    with h5py.File(client_dir / "cluster" / "one_stepheight=0.06_singlesupporttime=0.8.h5") as f:
+        assert "simulation" in f and "validation" in f
     with cluster.client() as c:
         loads = c.run(robot_loads)  # the surviving worker planned most jobs and built Talos once
     assert list(loads.values()) == [{"talos": 1}]
