@@ -71,6 +71,18 @@ class FootTrajectory:
         return yaw_pitch_to_quat(self.yaw, self.pitch)
 
 
+def landed_until(plan: StepPlan, timeline: Timeline) -> list[int]:
+    """Per step, the sample where its foot next lifts off (the end of the plan if it never does):
+    a landed foot is written on its target up to there, not to the end (linear in the walk's length)."""
+    out = [timeline.total] * len(plan.steps)
+    lift: dict[int, int] = {}  # side → the sample its foot next lifts off
+    for i in reversed(range(len(plan.steps))):
+        side = plan.steps[i].side
+        out[i] = lift.get(side, timeline.total)
+        lift[side] = timeline.swings[i].ss
+    return out
+
+
 @dataclass(frozen=True, eq=False)
 class FeetTrajectories:
     left: FootTrajectory

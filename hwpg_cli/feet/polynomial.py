@@ -23,7 +23,7 @@ import math
 import numpy as np
 
 import hwpg_cli.core  # noqa: F401  (registers the core parameters read here)
-from hwpg_cli.feet.base import FeetTrajectories, FootTrajectory, register_foot_trajectory
+from hwpg_cli.feet.base import FeetTrajectories, FootTrajectory, landed_until, register_foot_trajectory
 from hwpg_cli.feet.pitch_limits import AnklePitch, check_omega, pitch_profile, pivot_profile, turn_time
 from hwpg_cli.language.registry import REGISTRY
 from hwpg_cli.robot.robot_file import SoleSpec
@@ -125,7 +125,7 @@ class PolynomialFeet:
             contact = np.ones(N, dtype=bool)
             pos[:, 0], pos[:, 1], yaw[:] = p0.x, p0.y, p0.yaw
             feet[side] = (pos, yaw, pitch, contact)
-        for st, ph in zip(plan.steps, timeline.swings):
+        for st, ph, until in zip(plan.steps, timeline.swings, landed_until(plan, timeline)):
             pos, yaw, pitch, contact = feet[st.side]
             n = ph.n_ss
             bxy, byaw, z, pt = swing_profile(st.tss, n, T, self.step_height, self.omega)
@@ -140,7 +140,8 @@ class PolynomialFeet:
                 pivot = swing_pivot(st.tss, n, T, self.omega, sole)
                 pos[sl] += pitch_offset(yaw[sl], pt, pivot)
             # After landing the foot stays on its target until its next swing.
-            pos[ph.end:, 0], pos[ph.end:, 1], pos[ph.end:, 2] = st.target.x, st.target.y, 0.0
-            yaw[ph.end:] = st.target.yaw
+            rest = slice(ph.end, until)
+            pos[rest, 0], pos[rest, 1], pos[rest, 2] = st.target.x, st.target.y, 0.0
+            yaw[rest] = st.target.yaw
         trajs = {s: FootTrajectory(*feet[s]) for s in feet}
         return FeetTrajectories(left=trajs[LEFT], right=trajs[-LEFT])

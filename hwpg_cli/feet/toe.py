@@ -69,7 +69,7 @@ import numpy as np
 import hwpg_cli.core  # noqa: F401  (registers :singlesupporttime, read here and by the polynomial feet)
 from hwpg_cli.com.base import ComTrajectory
 from hwpg_cli.core.algorithms import Algorithm, register_algorithm
-from hwpg_cli.feet.base import FeetTrajectories, FootTrajectory, ToeJoint, register_foot_trajectory
+from hwpg_cli.feet.base import FeetTrajectories, FootTrajectory, ToeJoint, landed_until, register_foot_trajectory
 from hwpg_cli.feet.polynomial import MODULATION, quintic_blend
 from hwpg_cli.feet.toe_parameters import (  # noqa: F401  (re-exported: the toe gait's parameters)
     DEFAULT_HOLD,
@@ -242,14 +242,14 @@ class ToeFeet:
         # the pitch [rad] and its rate [rad/s] each foot has when it next lifts off
         lift_state = {LEFT: (0.0, 0.0), -LEFT: (0.0, 0.0)}
         T = timeline.period
-        for i, (st, ph) in enumerate(zip(plan.steps, timeline.swings)):
+        for i, (st, ph, until) in enumerate(zip(plan.steps, timeline.swings, landed_until(plan, timeline))):
             k0, th = phases[i], angles[i]
             if k0 is not None and th is not None:
                 # on its toes from the toe phase until its own lift-off (the next swing's start)
                 self._on_toes(feet[-st.side], slice(k0, k0 + th.shape[0]), st.support, th)
                 rate = (th[-1] - th[-2]) / T if th.shape[0] > 1 else th[-1] / T
                 lift_state[-st.side] = (float(th[-1]), float(rate))
-            self._swing(feet[st.side], ph, st, T, *lift_state[st.side])
+            self._swing(feet[st.side], ph, st, T, *lift_state[st.side], until)
             lift_state[st.side] = (0.0, 0.0)
         trajs = {}
         for side, d in feet.items():
@@ -274,7 +274,7 @@ class ToeFeet:
         line = np.repeat(sole_point(pose, self.toe.position)[None, :], n, axis=0)
         self._place(d, sl, line, np.zeros(n), np.full(n, pose.yaw), pitch)
 
-    def _swing(self, d: dict, ph, st: Footstep, period: float, theta0: float, rate0: float) -> None:
+    def _swing(self, d: dict, ph, st: Footstep, period: float, theta0: float, rate0: float, until: int) -> None:
         """One swing of the toe joint line on the polynomial feet's path; the foot turns about it.
 
         A foot that leaves its toes at pitch ``theta0`` [rad] turning at ``rate0`` [rad/s] turns
@@ -306,10 +306,11 @@ class ToeFeet:
         sl = slice(ph.ss, ph.end)
         self._place(d, sl, line, z, yaw, pitch)
         d["contact"][sl] = False
-        # after landing the foot stays flat on its target until it next moves
-        d["pos"][ph.end:, 0], d["pos"][ph.end:, 1], d["pos"][ph.end:, 2] = st.target.x, st.target.y, 0.0
-        d["yaw"][ph.end:] = st.target.yaw
-        d["pitch"][ph.end:] = 0.0
+        # after landing the foot stays flat on its target until it next moves (sample ``until``)
+        rest = slice(ph.end, until)
+        d["pos"][rest, 0], d["pos"][rest, 1], d["pos"][rest, 2] = st.target.x, st.target.y, 0.0
+        d["yaw"][rest] = st.target.yaw
+        d["pitch"][rest] = 0.0
 
 
 def _hermite_velocity(s: np.ndarray) -> np.ndarray:

@@ -20,7 +20,7 @@ from hwpg_cli.steps.footsteps import StepPlan
 from hwpg_cli.steps.timeline import Timeline
 from hwpg_cli.zmp.base import ZmpReference, register_zmp_reference
 from hwpg_cli.zmp.smoothing import ChunkSmoother
-from hwpg_cli.zmp.transfer import COMMAND, JRL, MARGIN, SPREAD, add_transfer, spread, zmp_smoothing
+from hwpg_cli.zmp.transfer import COMMAND, JRL, MARGIN, SPREAD, join_transfers, spread, zmp_smoothing
 
 
 def cubic_blend(s: np.ndarray) -> np.ndarray:
@@ -112,21 +112,21 @@ class KajitaZmpReference:
 
     def transfers(self, plan: StepPlan, timeline: Timeline) -> np.ndarray:
         """(N, 2) the ``support`` reference: the support points joined by transfers (:func:`spread`) [m]."""
-        z0 = np.array([plan.zmp_start.x, plan.zmp_start.y])
-        ref = np.repeat(z0[None, :], timeline.total, axis=0)
+        z0 = start = np.array([plan.zmp_start.x, plan.zmp_start.y])
         a_max = int(round(self.spread / timeline.period))
         old, room = None, timeline.start
+        moves = []
         for st, ph in zip(plan.steps, timeline.swings):
             z1 = np.array([st.zmp_support.x, st.zmp_support.y])
             a = self.reach(z0, z1, old, st.support, ph.n_ds, min(a_max, room, ph.n_ss // 2))
-            add_transfer(ref, ph.ds - a, ph.n_ds + 2 * a, z1 - z0)
+            moves.append((ph.ds - a, ph.n_ds + 2 * a, z1 - z0))
             z0, old, room = z1, st.support, ph.n_ss // 2
         last = plan.steps[-1]
         mid = 0.5 * np.array([last.zmp_support.x + last.zmp_target.x, last.zmp_support.y + last.zmp_target.y])
         n_move = timeline.end_hold - timeline.end_move
         a = self.reach(z0, mid, old, None, n_move, min(a_max, room, timeline.total - timeline.end_hold))
-        add_transfer(ref, timeline.end_move - a, n_move + 2 * a, mid - z0)
-        return ref
+        moves.append((timeline.end_move - a, n_move + 2 * a, mid - z0))
+        return join_transfers(start, timeline.total, moves)
 
     def reach(self, z0: np.ndarray, z1: np.ndarray, old, new, n_ds: int, a_max: int) -> int:
         """Samples the transfer from ``z0`` to ``z1`` [m] reaches into each single support (:func:`spread`)."""

@@ -80,11 +80,24 @@ def spread(z0: np.ndarray, z1: np.ndarray, old, new, sole, margin: float, n_ds: 
     return 1
 
 
-def add_transfer(ref: np.ndarray, k0: int, n: int, d: np.ndarray) -> None:
-    """Add the step ``d`` [m] to ``ref`` from sample ``k0`` on, blended over ``n`` samples."""
-    u = np.arange(n) / max(n - 1, 1)
-    ref[k0:k0 + n] += blend(u)[:, None] * d
-    ref[k0 + n:] += d
+def join_transfers(z0: np.ndarray, total: int, moves: list[tuple[int, int, np.ndarray]]) -> np.ndarray:
+    """(total, 2) the reference [m] that starts at ``z0`` [m] and takes each step ``(k0, n, d)``
+    (in time order, not overlapping) of ``d`` [m] from sample ``k0`` on, blended over ``n`` samples.
+
+    Each sample is written once (linear in the walk's length); the level after each step is the
+    running sum z0 + d1 + d2 + …, added in the same order as step by step.
+    """
+    ref = np.empty((total, 2))
+    level, done = np.asarray(z0, dtype=float), 0
+    for k0, n, d in moves:
+        if k0 < done:  # spread() keeps every transfer within half of its single supports
+            raise ValueError(f"ZMP transfers overlap at sample {k0} (the previous one ends at {done})")
+        ref[done:k0] = level
+        u = np.arange(n) / max(n - 1, 1)
+        ref[k0:k0 + n] = level + blend(u)[:, None] * d
+        level, done = level + d, k0 + n
+    ref[done:] = level
+    return ref
 
 
 parameter(MARGIN, Arg("margin", float, "m", minimum=0.0), default=(0.02,), handler="Kajita heuristic",
