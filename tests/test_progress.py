@@ -13,6 +13,20 @@ from conftest import ROOT
 SCRIPT = "commands/talos-listing1.txt"
 
 
+def read_terminal(master: int, timeout: float) -> bytes:
+    """Everything the child writes to the pseudo-terminal until it closes it (or is silent ``timeout`` s)."""
+    err = b""
+    while select.select([master], [], [], timeout)[0]:
+        try:
+            chunk = os.read(master, 4096)
+        except OSError:  # the child closed the terminal
+            break
+        if not chunk:
+            break
+        err += chunk
+    return err
+
+
 def plan_on_a_terminal(tmp_path, *options: str) -> tuple[int, bytes, bytes]:
     """Run hwpg plan with stderr on a pseudo-terminal (the line shows at once: delay 0)."""
     env = dict(os.environ, HWPG_PROGRESS_DELAY="0")
@@ -21,18 +35,7 @@ def plan_on_a_terminal(tmp_path, *options: str) -> tuple[int, bytes, bytes]:
                              *options], cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=slave,
                             stdin=subprocess.DEVNULL)
     os.close(slave)
-    err = b""
-    while True:
-        ready, _, _ = select.select([master], [], [], 120)
-        if not ready:
-            break
-        try:
-            chunk = os.read(master, 4096)
-        except OSError:  # the child closed the terminal
-            break
-        if not chunk:
-            break
-        err += chunk
+    err = read_terminal(master, 120)
     out = proc.stdout.read() if proc.stdout else b""
     proc.wait(timeout=120)
     os.close(master)
@@ -86,15 +89,7 @@ def line_child(*args: str, terminal: bool = True) -> bytes:
     proc = subprocess.Popen([sys.executable, "-c", LINE_CHILD, *args], cwd=ROOT, stderr=slave,
                             stdout=subprocess.DEVNULL, stdin=subprocess.DEVNULL)
     os.close(slave)
-    err = b""
-    while select.select([master], [], [], 60)[0]:
-        try:
-            chunk = os.read(master, 4096)
-        except OSError:  # the child closed the terminal
-            break
-        if not chunk:
-            break
-        err += chunk
+    err = read_terminal(master, 60)
     assert proc.wait(timeout=60) == 0
     os.close(master)
     return err
