@@ -12,6 +12,8 @@ printed last includes. Target (issue 13): at least 3x real time end to end.
 from __future__ import annotations
 
 import argparse
+import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -52,13 +54,14 @@ def main() -> None:
         options = ReplayOptions()
         speeds = []
         for i in range(args.repeat):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             rec = replay(plan, options)
-            total = time.perf_counter() - t0
+            total, cpu = time.perf_counter() - t0, time.process_time() - c0
             verdict, _ = judge(plan, rec)
             speeds.append(rec.simulated_time / rec.wall_time)
             print(f"run {i + 1}: {rec.simulated_time:.2f} s simulated (settle {options.settle} s) in "
-                  f"{rec.wall_time:.2f} s of loop, {total:.2f} s with loading: {speeds[-1]:.2f}x real time; "
+                  f"{rec.wall_time:.2f} s of loop, {total:.2f} s with loading ({cpu:.2f} s CPU): "
+                  f"{speeds[-1]:.2f}x real time; "
                   f"{verdict.verdict}, final base error "
                   f"{1e3 * float(sum(verdict.final_base_error ** 2)) ** 0.5:.1f} mm")
         print(f"simulated seconds per wall second: median {statistics.median(speeds):.2f}, "
@@ -66,10 +69,15 @@ def main() -> None:
               f"dt {options.dt * 1e3:g} ms, {options.solver_iterations} solver iterations)")
         copy = Path(tmp) / "cli.h5"
         copy.write_bytes(Path(path).read_bytes())
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
         r = subprocess.run([sys.executable, "-m", "hwpg_cli", "simulate", str(copy), "-q"], cwd=REPO)
-        print(f"end to end 'hwpg simulate' (imports, loading, writing /simulation): "
-              f"{time.perf_counter() - t0:.2f} s, exit {r.returncode}")
+        wall = time.perf_counter() - t0
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpu = after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime
+        print(f"end to end 'hwpg simulate' (imports, loading, writing /simulation): {wall:.2f} s wall "
+              f"({rec.simulated_time / wall:.1f}x real time), {cpu:.2f} s CPU ({rec.simulated_time / cpu:.1f}x), "
+              f"exit {r.returncode}; load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
 
 
 if __name__ == "__main__":
