@@ -34,6 +34,16 @@ def optional(f: Any, name: str, n: int | None, width: int | None = None, dtype: 
     return read(f, name, n, width, dtype) if name in f else None
 
 
+def obstacle_corners(f: Any) -> np.ndarray | None:
+    """(K, 8, 3) corners [m] of the obstacles of a step-over plan (``/obstacles/corners``), or None."""
+    if "obstacles/corners" not in f:
+        return None
+    corners = read(f, "obstacles/corners", None)
+    if corners.ndim != 3 or corners.shape[1:] != (8, 3):
+        raise TrajectoryFileError(f"/obstacles/corners has shape {corners.shape}, expected (K, 8, 3)")
+    return corners
+
+
 def load_trajectory(path: str | Path, loader: Callable[[Any, Path], T]) -> T:
     """``loader(open file, path)`` on a checked trajectory file; every failure is one line naming the file.
 

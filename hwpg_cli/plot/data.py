@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from hwpg_cli.errors import RobotFileError, TrajectoryFileError
-from hwpg_cli.io.reading import load_trajectory, optional, read, text
+from hwpg_cli.io.reading import load_trajectory, obstacle_corners, optional, read, text
 
 SIDES = ("left", "right")
 
@@ -137,7 +137,7 @@ def _load(f, path: Path) -> PlotData:
         data.joints = _leg_joints(f, q, data)
     if "simulation" in f:
         data.simulation = _simulation(f["simulation"], n, data)
-    data.obstacles = _obstacles(f)
+    data.obstacles = obstacle_corners(f)
     data.pbw_polygons = _pbw_polygons(f)
     return data
 
@@ -171,16 +171,6 @@ def _footsteps(f) -> Footsteps:
         t_liftoff=read(f, "footsteps/t_liftoff", m) if "footsteps/t_liftoff" in f else np.full(m, np.nan),
         sole=sole,
     )
-
-
-def _obstacles(f) -> np.ndarray | None:
-    """(K, 8, 3) corners [m] of the obstacles of a step-over plan, or None."""
-    if "obstacles/corners" not in f:
-        return None
-    corners = read(f, "obstacles/corners", None)
-    if corners.ndim != 3 or corners.shape[1:] != (8, 3):
-        raise TrajectoryFileError(f"/obstacles/corners has shape {corners.shape}, expected (K, 8, 3)")
-    return corners
 
 
 def _pbw_polygons(f) -> list[np.ndarray] | None:

@@ -14,7 +14,7 @@ import numpy as np
 
 from hwpg_cli.errors import TrajectoryFileError
 from hwpg_cli.geometry.rotations import yaw_to_quat
-from hwpg_cli.io.reading import load_trajectory, optional, read, text
+from hwpg_cli.io.reading import load_trajectory, obstacle_corners, optional, read, text
 
 SIDES = ("left", "right")
 
@@ -107,7 +107,7 @@ def _load(f: Any, path: Path) -> ViewData:
         q=q,
         com_mb=optional(f, "com/multibody", n, 3),
         zmp_mb=optional(f, "zmp/multibody", n, 2),
-        obstacles=_obstacles(f),
+        obstacles=obstacle_corners(f),
         simulation=_simulation(f, n),
     )
 
@@ -118,15 +118,6 @@ def _orientation(f: Any, side: str, n: int) -> np.ndarray:
         return read(f, name, n, 4)
     yaw = read(f, f"feet/{side}/yaw", n) if f"feet/{side}/yaw" in f else np.zeros(n)
     return yaw_to_quat(yaw)
-
-
-def _obstacles(f: Any) -> np.ndarray | None:
-    if "obstacles/corners" not in f:
-        return None
-    corners = read(f, "obstacles/corners", None)
-    if corners.ndim != 3 or corners.shape[1:] != (8, 3):
-        raise TrajectoryFileError(f"/obstacles/corners has shape {corners.shape}, expected (K, 8, 3)")
-    return corners
 
 
 def _simulation(f: Any, n: int) -> SimulationTrace | None:
