@@ -81,3 +81,37 @@ def test_a_missing_package_exits_2_with_one_line(tmp_path):
     assert len(lines) == 1 and "SOLVER quadprog: the Python package 'quadprog' is not installed (pip install " \
                                 "quadprog)" in lines[0], lines
     assert not out.exists()
+
+
+@pytest.mark.parametrize("name", ["piqp", "clarabel"])
+def test_generic_whole_walk_solve_says_infeasible_by_none(name):
+    """The generic back-ends' one entry point on a tiny sparse QP: the optimum of a feasible one, None for an
+    infeasible one (which the whole-walk bisection turns into a PlanRejected)."""
+    import scipy.sparse as sp
+
+    from hwpg_cli.com.pbw.formulation import SparseQP
+    from hwpg_cli.com.pbw.whole import GENERIC, qpsolvers_solve
+
+    solver, options = GENERIC[name]
+    solve = qpsolvers_solve(solver, **options())
+    P, c, A, b = sp.identity(8, format="csc"), np.zeros(8), sp.csc_matrix((0, 8)), np.zeros(0)
+    G = sp.csc_matrix(np.eye(8)[:1])
+    ok = SparseQP(P, c, A, b, G, np.array([1.0]), np.array([2.0]), 1)  # 1 ≤ z0 ≤ 2: z0 = 1
+    z = solve(ok)
+    assert z is not None and z[0] == pytest.approx(1.0, abs=1e-7) and np.abs(z[1:]).max() < 1e-7
+    assert solve(SparseQP(P, c, A, b, G, np.array([2.0]), np.array([1.0]), 1)) is None  # 2 ≤ z0 ≤ 1
+
+
+def test_whole_walk_infeasibility_is_located_by_bisection(monkeypatch):
+    """The whole walk's rejection names the first control sample whose constraint cannot be met: with a solver
+    that fails as soon as more than K samples are constrained, the bisection finds sample K."""
+    from hwpg_cli.com.pbw import whole
+    from hwpg_cli.com.pbw.strategy import PbwQpCom
+
+    _, gen, problem, polys = stage1(LISTING3["hrp2-lipm"], "hrp2-lipm")
+    walk = PbwQpCom(gen.settings)._walk(problem, polys)
+    K = 777
+    monkeypatch.setattr(whole, "_sparse_qp", lambda walk, mask: mask)
+    exc = whole._whole_infeasible(walk, lambda mask: np.zeros(1) if mask.sum() <= K else None)
+    t = (K + walk.offset + 1) * walk.T
+    assert str(exc).startswith(f"PBW: the ZMP cannot stay inside the support polygon at t = {t:.3f} s, step ")

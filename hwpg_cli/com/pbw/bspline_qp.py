@@ -165,8 +165,6 @@ def _edge_table(polygons: SupportPolygons) -> tuple[np.ndarray, np.ndarray, np.n
     return np.vstack(normals), np.concatenate(offsets), np.array(first), np.array(count)
 
 
-
-
 def _hessian(Tq: float, h: float, M: int, alpha: float, beta: float) -> tuple[np.ndarray, np.ndarray]:
     """(4, M + 3) the Hessian over every coefficient in LAPACK lower band storage (full[d, i] = P[i + d, i]),
     and (4,) the ZMP's weights on a period's four coefficients at its QP sample."""

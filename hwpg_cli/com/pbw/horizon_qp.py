@@ -7,6 +7,7 @@ solve it through ``qpsolvers.solve_qp``, and the infeasibility search bisects on
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable
 from typing import Any
 
@@ -29,12 +30,12 @@ def receding_infeasible(walk: Walk, k: int, x: np.ndarray) -> PlanRejected:
     return rejected(walk, k * walk.pred.Tqp, sample)
 
 
-
 def coupled_qp(walk: Walk, k: int, x: np.ndarray, upto: int | None = None, rest: bool = True) -> QP:
     """The horizon QP of QP period k in the Z form, x and y together, every polygon edge as a row.
 
-    The same QP as :class:`DaqpReceding` solves, written plainly (for the generic backends and the
-    infeasibility search). Returns (H, f, G, hi, Aeq, beq): min ½zᵀHz + fᵀz s.t. G z ≤ hi, Aeq z = beq.
+    The same QP as :class:`~hwpg_cli.com.pbw.receding_daqp.DaqpReceding` solves, written plainly (for the
+    generic back-ends and the infeasibility search). Returns (H, f, G, hi, Aeq, beq):
+    min ½zᵀHz + fᵀz s.t. G z ≤ hi, Aeq z = beq.
     ``upto``: only the first ``upto`` QP samples are constrained; ``rest``: with the rest condition.
     """
     p, N, r, M = walk.pred, walk.pred.N, walk.pred.r, walk.M
@@ -99,7 +100,6 @@ def first_infeasible_sample(walk: Walk, k: int, x: np.ndarray) -> int | None:
     return k * r + hi * r - 1
 
 
-
 def generic_receding(name: str, solver: str, warm: bool = True,
                      **options: Any) -> Callable[[Walk], tuple[np.ndarray, SolveStats]]:
     """The receding horizon with every QP given to ``qpsolvers.solve_qp(..., solver=solver)``, warm started
@@ -116,8 +116,10 @@ def generic_receding(name: str, solver: str, warm: bool = True,
         for k in range(M):
             H, f, G, hi, Aeq, beq = coupled_qp(walk, k, x)
             eq = Aeq.shape[0] > 0
-            z = qpsolvers.solve_qp(H, f, G, hi, Aeq if eq else None, beq if eq else None, solver=solver,
-                                   initvals=z if warm else None, **options)
+            with warnings.catch_warnings():  # a failed solve is reported as None, then a typed error
+                warnings.simplefilter("ignore")
+                z = qpsolvers.solve_qp(H, f, G, hi, Aeq if eq else None, beq if eq else None, solver=solver,
+                                       initvals=z if warm else None, **options)
             if z is None:
                 raise _failed(walk, k, x, name)
             for a in range(2):

@@ -91,7 +91,6 @@ class Walk:
         return (np.arange(samples) % self.r) == self.r - 1
 
 
-
 def rejected(walk: Walk, qp_start: float | None, sample: int, why: str = "") -> PlanRejected:
     """The PlanRejected of an infeasible walk: when the ZMP can no longer stay inside, and the step there."""
     T = walk.T

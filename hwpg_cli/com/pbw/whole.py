@@ -10,6 +10,7 @@ the walks it does not fit to piqp.
 from __future__ import annotations
 
 import dataclasses
+import warnings
 from collections.abc import Callable
 from typing import Any
 
@@ -32,7 +33,9 @@ def qpsolvers_solve(solver: str, **options: Any) -> Solve:
         fin_u, fin_l = np.isfinite(qp.hu), np.isfinite(qp.hl)
         G = sp.vstack((qp.G[fin_u], -qp.G[fin_l]), format="csc")
         h = np.concatenate((qp.hu[fin_u], -qp.hl[fin_l]))
-        return qpsolvers.solve_qp(qp.P, qp.c, G, h, qp.A, qp.b, solver=solver, **options)
+        with warnings.catch_warnings():  # a failed solve is reported as None (then a located PlanRejected),
+            warnings.simplefilter("ignore")  # not as a warning line before the one-line error
+            return qpsolvers.solve_qp(qp.P, qp.c, G, h, qp.A, qp.b, solver=solver, **options)
     return solve
 
 
