@@ -29,7 +29,7 @@ def main() -> None:
     parse_override("armparameters=0.3", 1, state)  # as --set would
     result = PatternGenerator(load_robot_spec("talos"), state).run()
 
-    e1 = np.linalg.norm(result.motion_stage1.zmp - result.zmp_reference, axis=1)
+    e1 = np.linalg.norm(result.zmp_stage1 - result.zmp_reference, axis=1)
     e2 = np.linalg.norm(result.motion.zmp - result.zmp_reference, axis=1)
     print(f"{result.time.shape[0]} samples, {result.time[-1]:.2f} s of motion, {len(result.plan.steps)} swings")
     print(f"multibody ZMP error: stage 1 max {e1.max() * 1e3:.1f} mm -> stage 2 max {e2.max() * 1e3:.1f} mm")
