@@ -32,8 +32,8 @@ def _rotations(kind: str, values: npt.ArrayLike, width: tuple[int, ...]) -> tupl
     flat = a.reshape((-1,) + width)
     if kind == "quat":
         return Rotation.from_quat(flat), lead
-    if kind == "matrix":
-        return Rotation.from_matrix(flat), lead
+    if kind == "matrix":  # hwpg's matrices are rotations (products of rotations): no re-orthogonalisation,
+        return Rotation.from_matrix(flat, assume_valid=True), lead  # which costs 2 µs a matrix and changes no bit
     # scipy's compiled from_euler loops over the samples (1.3 µs each: 16 ms for a 60 s walk, ten
     # times a plan); a stack of three axes takes its vectorised numpy path, the same bit for bit
     return Rotation.from_euler(RPY, flat[None] if flat.shape[0] > _VECTORISED else flat), lead
@@ -46,7 +46,8 @@ def quat_to_matrix(quat: npt.ArrayLike) -> np.ndarray:
 
 
 def matrix_to_quat(matrix: npt.ArrayLike) -> np.ndarray:
-    """(…, 4) quaternions x, y, z, w with w >= 0 of (…, 3, 3) rotation matrices."""
+    """(…, 4) quaternions x, y, z, w with w >= 0 of (…, 3, 3) rotation matrices (orthonormal, det 1:
+    they are taken as they are, not re-orthogonalised)."""
     r, lead = _rotations("matrix", matrix, (3, 3))
     return r.as_quat(canonical=True).reshape(lead + (4,))
 
@@ -67,7 +68,8 @@ def rpy_to_quat(rpy: npt.ArrayLike) -> np.ndarray:
 
 
 def matrix_to_rpy(matrix: npt.ArrayLike) -> np.ndarray:
-    """(…, 3) roll, pitch, yaw [rad] of (…, 3, 3) rotation matrices, pitch in [-π/2, π/2].
+    """(…, 3) roll, pitch, yaw [rad] of (…, 3, 3) rotation matrices (as :func:`matrix_to_quat`), pitch in
+    [-π/2, π/2].
 
     At pitch ±π/2 (gimbal lock) only roll ∓ yaw is defined: the yaw is 0 and the roll holds it.
     """
