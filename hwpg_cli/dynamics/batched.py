@@ -55,8 +55,8 @@ def rotate_back(R: np.ndarray, x: np.ndarray) -> np.ndarray:
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a × b of (3, N) arrays (rows written in place: a third cheaper than stacking them)."""
-    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    """a × b of two (3, N) arrays (rows written in place: a third cheaper than stacking them)."""
+    out = np.empty(a.shape)
     np.subtract(a[1] * b[2], a[2] * b[1], out=out[0])
     np.subtract(a[2] * b[0], a[0] * b[2], out=out[1])
     np.subtract(a[0] * b[1], a[1] * b[0], out=out[2])
