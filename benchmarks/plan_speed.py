@@ -2,6 +2,7 @@
 
     python benchmarks/plan_speed.py            # the Talos listing-1 walk and a 60 s walk
     python benchmarks/plan_speed.py --repeat 5
+    python benchmarks/plan_speed.py --markdown # also the README's performance table, machine included
 
 Three figures per walk:
 - per stage (median of the repeats), in-process, the robot model already loaded;
@@ -15,6 +16,7 @@ Three figures per walk:
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import resource
 import statistics
@@ -43,7 +45,8 @@ def long_walk(seconds: float = 60.0) -> str:
     return ":stepseq " + "\n  ".join(steps) + "\n"
 
 
-def bench(name: str, text: str, robot, spec, repeat: int) -> None:
+def bench(name: str, text: str, robot, spec, repeat: int) -> tuple[int, float, list[float]]:
+    """Print the stages' costs of ``text``; return (samples, seconds of motion, CPU of each run [s])."""
     walls, cpus, stages = [], [], []
     rows = 0
     duration = 0.0
@@ -77,6 +80,7 @@ def bench(name: str, text: str, robot, spec, repeat: int) -> None:
     t = time.perf_counter()
     report = run_checks(*inputs_from_datasets(contents[1], contents[0], contents[2]), robot=robot)
     print(f"{'validation (8 checks)':<28}{(time.perf_counter() - t) * 1e3:>10.1f}   ({report.verdict_line()})")
+    return rows, duration, cpus
 
 
 def cli_cpu(script: Path, out: Path, *options: str) -> float:
@@ -88,8 +92,10 @@ def cli_cpu(script: Path, out: Path, *options: str) -> float:
     return (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
-def cli_ratios(repeat: int) -> None:
-    """Real-time ratio of ``hwpg plan`` by process CPU: the 60 s walk minus a trivial one-step plan."""
+def cli_ratios(repeat: int) -> tuple[float, dict[str, list[float]]]:
+    """Real-time ratio of ``hwpg plan`` by process CPU: the 60 s walk minus a trivial one-step plan.
+
+    Returns the walk's seconds of motion and, per option set, the CPU differences [s]."""
     with tempfile.TemporaryDirectory() as d:
         trivial, walk = Path(d) / "trivial.txt", Path(d) / "walk60.txt"
         trivial.write_text(":stepseq 0.0 -0.085 0.0 0.0 0.17 0.0\n")
@@ -112,6 +118,39 @@ def cli_ratios(repeat: int) -> None:
         ratios = sorted(duration / c for c in cpu)
         print(f"{label:<22} CPU {min(cpu):.2f}–{max(cpu):.2f} s  => {ratios[-1]:.0f}x real time best, "
               f"{statistics.median(ratios):.0f}x median")
+    assert duration is not None
+    return duration, rows
+
+
+def machine() -> str:
+    """The CPU model, its core count and the load average now (the figures depend on all three)."""
+    model = "unknown CPU"
+    with contextlib.suppress(OSError):
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    return f"{model}, {os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f}"
+
+
+def table(walks: list[tuple[str, int, float, list[float]]], cli: tuple[float, dict[str, list[float]]],
+          where: str) -> str:
+    """The README's performance table (markdown) from the figures of one run."""
+    out = [f"Measured by `python benchmarks/plan_speed.py --markdown` on {where}; process CPU time "
+           "(the machine is shared: wall times there are longer).", "",
+           "| what | motion | CPU | real-time ratio (best / median) |", "| --- | --- | --- | --- |"]
+    for name, rows, duration, cpus in walks:
+        ratios = sorted(duration / c for c in cpus)
+        out.append(f"| plan + HDF5 write in-process, {name} ({rows:,} samples) | {duration:.1f} s | "
+                   f"{statistics.median(cpus) * 1e3:.0f} ms | {ratios[-1]:.0f}× / {statistics.median(ratios):.0f}× |")
+    duration, per_option = cli
+    for label, cpu in per_option.items():
+        ratios = sorted(duration / c for c in cpu)
+        what = "`hwpg plan`, 60 s walk, default (validation included)" if label.startswith("default") else \
+            "`hwpg plan --no-validate`, 60 s walk"
+        out.append(f"| {what}, minus a one-step plan | {duration:.1f} s | {min(cpu):.2f}–{max(cpu):.2f} s | "
+                   f"{ratios[-1]:.0f}× / {statistics.median(ratios):.0f}× |")
+    return "\n".join(out)
 
 
 def cold_process() -> float:
@@ -130,16 +169,21 @@ def cold_process() -> float:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--markdown", action="store_true", help="print the README's performance table at the end")
     args = ap.parse_args()
+    where = machine()
     load_plugins()
     spec = load_robot_spec("talos")
     t = time.perf_counter()
     robot = load_robot(spec)
     print(f"Talos model load: {(time.perf_counter() - t) * 1e3:.0f} ms (once per process)")
-    bench("talos-listing1", (ROOT / "commands/talos-listing1.txt").read_text(), robot, spec, args.repeat)
-    bench("talos-60s", long_walk(60.0), robot, spec, max(1, args.repeat // 2))
+    walks = [("Talos listing 1", *bench("talos-listing1", (ROOT / "commands/talos-listing1.txt").read_text(), robot,
+                                         spec, args.repeat)),
+             ("60 s walk", *bench("talos-60s", long_walk(60.0), robot, spec, max(1, args.repeat // 2)))]
     print(f"\nhwpg plan of a trivial script from a cold process: {cold_process():.2f} s (best of 3)")
-    cli_ratios(max(2, args.repeat // 2))
+    cli = cli_ratios(max(2, args.repeat // 2))
+    if args.markdown:
+        print("\n" + table(walks, cli, f"{where} at the start, {os.getloadavg()[0]:.1f} at the end"))
 
 
 if __name__ == "__main__":
