@@ -193,8 +193,8 @@ class _Track:
         t = self.plan.time
         return np.rint((t - t[0]) / self.dt).astype(int)
 
-    def q_full(self, k: int) -> np.ndarray:
-        """``/joints/q[k]`` with the moving joints only (for placing the robot)."""
+    def q_moving(self, k: int) -> np.ndarray:
+        """``/joints/q[k]``: the base pose and the moving joints only (the configuration pybullet knows)."""
         q = self.plan.q[k]
         return np.concatenate([q[:7], q[7:][self.moving]])
 
@@ -228,7 +228,7 @@ def _settle(world: World, track: _Track, options: ReplayOptions, pacer: _Pacer |
 def _run(world: World, track: _Track, rec: Recording, options: ReplayOptions, on_sample, progress) -> Recording:
     plan, dt = track.plan, options.dt
     rec.mass, rec.weight = world.mass, world.mass * GRAVITY
-    q0 = world.place_on_ground(track.q_full(0))
+    q0 = world.place_on_ground(track.q_moving(0))
     rec.placement_offset = float(q0[2] - plan.q[0, 2])
     recorder = _Recorder(plan, track, rec, world, on_sample)
     wall0 = _time.perf_counter()

@@ -10,8 +10,8 @@ folds its child into its parent, inertia included. Leg joints are never welded:
 the feet, their contacts and the sole frames hang below them.
 
 A welded joint is perfectly rigid where its motor, bounded by the URDF effort,
-would give a little under load (at most a fraction of a millimetre with Talos'
-efforts and the default gains; docs/simulate.md has the measured difference).
+would give a little under load: on listing 1 (1 ms steps) the final base error
+goes from 1.3 to 2.1 mm and the replay takes half the CPU (docs/simulate.md).
 """
 
 from __future__ import annotations
