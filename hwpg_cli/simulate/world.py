@@ -15,7 +15,6 @@ import numpy as np
 
 from hwpg_cli.core.physics import GRAVITY
 from hwpg_cli.errors import RobotFileError
-from hwpg_cli.geometry.rotations import quat_to_rpy
 from hwpg_cli.simulate.quiet import import_pybullet, native_output_silenced
 
 #: gap left between the lowest sole point and the ground when placing the robot [m]
@@ -35,7 +34,6 @@ class Sample:
     normal_total: float  # sum of the feet's normal forces [N]
     other_contact_force: float  # normal force on links that are not feet [N]
     sole_position: dict[str, np.ndarray]  # side → (3,) sole frame origin [m]
-    sole_yaw: dict[str, float]  # side → yaw of the sole frame [rad]
     joint_positions: np.ndarray  # (n_joints,) [rad]
     base_z_axis: tuple[float, float, float] = (0.0, 0.0, 1.0)  # the base's z axis in the world
 
@@ -272,13 +270,10 @@ class World:
         states = p.getLinkStates(b, self.links, physicsClientId=c)
         link_com = np.array([inertial_pos] + [s[0] for s in states])
         com = self.masses @ link_com / self.mass
-        sole_pos, sole_orn = {}, {}
+        sole_pos = {}
         for side, link in self.sole_links.items():
             s = states[link]
-            pos, sole_orn[side] = p.multiplyTransforms(s[4], s[5], *self.sole_offsets[side])
-            sole_pos[side] = np.array(pos)
-        yaws = quat_to_rpy(np.array(list(sole_orn.values())).reshape(-1, 4))[:, 2]  # both soles in one call
-        sole_yaw = {side: float(y) for side, y in zip(sole_orn, yaws, strict=True)}
+            sole_pos[side] = np.array(p.multiplyTransforms(s[4], s[5], *self.sole_offsets[side])[0])
         if self._acc_steps == 0:
             self.accumulate_contacts()
         force, cop, normal = {}, {}, 0.0
@@ -297,8 +292,8 @@ class World:
         self.reset_contacts()
         qj = np.array([s[0] for s in p.getJointStates(b, self.joint_indices, physicsClientId=c)])
         m = p.getMatrixFromQuaternion(orn)  # row-major 3 x 3
-        return Sample(base_pos, base_orn, com, force, cop, cop_total, float(n_total), float(other), sole_pos,
-                      sole_yaw, qj, (m[2], m[5], m[8]))
+        return Sample(base_pos, base_orn, com, force, cop, cop_total, float(n_total), float(other), sole_pos, qj,
+                      (m[2], m[5], m[8]))
 
     def close(self) -> None:
         with contextlib.suppress(Exception):  # already disconnected
