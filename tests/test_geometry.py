@@ -14,6 +14,7 @@ from scipy.spatial import ConvexHull
 from hwpg_cli.geometry.polygons import (
     HULL_DECIMALS,
     HULL_TOLERANCE,
+    PolygonSet,
     convex_hull,
     placed_rectangle,
     signed_distance,
@@ -113,6 +114,31 @@ def test_signed_distance_against_the_analytic_square():
     # a segment and a point have no inside
     assert np.allclose(signed_distance(square[:2], np.array([[1.0, 1.0]])), [-1.0])
     assert np.allclose(signed_distance(square[:1], np.array([[3.0, 4.0]])), [-5.0])
+
+
+def test_signed_distances_of_many_polygons_against_a_dense_boundary():
+    # independent truth: qhull's half-planes say inside or out, the distance to the boundary is the
+    # smallest to 4000 points along it (a convex polygon's inside distance is to its nearest edge)
+    hulls, truth, points, which = [], [], [], []
+    for i in range(6):
+        pts = RNG.normal(size=(int(RNG.integers(3, 12)), 2)) * 0.1 + RNG.uniform(-1, 1, size=2)
+        hull = convex_hull(pts)
+        qh = ConvexHull(pts)
+        edge = np.roll(hull, -1, axis=0) - hull
+        u = np.linspace(0.0, 1.0, 4000 // hull.shape[0], endpoint=False)
+        boundary = (hull[:, None, :] + u[None, :, None] * edge[:, None, :]).reshape(-1, 2)
+        p = RNG.uniform(-0.3, 0.3, size=(300, 2)) + pts.mean(axis=0)
+        inside = np.all(p @ qh.equations[:, :2].T + qh.equations[:, 2] <= 0, axis=1)
+        d = np.linalg.norm(p[:, None, :] - boundary[None], axis=2).min(axis=1)
+        hulls.append(hull)
+        truth.append(np.where(inside, d, -d))
+        points.append(p)
+        which.append(np.full(p.shape[0], i))
+    got = PolygonSet.of(hulls).distances(np.concatenate(which), np.vstack(points))
+    assert np.allclose(got, np.concatenate(truth), atol=5e-4)  # the boundary's spacing
+    assert np.array_equal(np.sign(got), np.sign(np.concatenate(truth)))
+    for i, h in enumerate(hulls):  # the one-polygon form is the same numbers
+        assert np.array_equal(signed_distance(h, points[i]), got[np.concatenate(which) == i])
 
 
 def _random_quats(n: int) -> np.ndarray:

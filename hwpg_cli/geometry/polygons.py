@@ -7,6 +7,7 @@ figure, the 3-D page) is the hull of this module, with its one tolerance.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -14,6 +15,8 @@ import numpy as np
 HULL_DECIMALS = 15
 #: [m²] a turn whose cross product is at most this is no turn (the middle point is dropped)
 HULL_TOLERANCE = 1e-15
+#: points per chunk of :meth:`PolygonSet.distances`
+CHUNK = 16384
 
 
 def convex_hull(points: np.ndarray) -> np.ndarray:
@@ -57,20 +60,58 @@ def signed_distance(polygon: np.ndarray, points: np.ndarray) -> np.ndarray:
     """
     V = np.asarray(polygon, dtype=float)
     P = np.asarray(points, dtype=float)
+    if V.shape[0] >= 3:
+        return PolygonSet.of([V]).distances(np.zeros(P.shape[0], dtype=np.intp), P)
     if V.shape[0] == 1:
         return -np.linalg.norm(P - V[0], axis=1)
-    W = np.roll(V, -1, axis=0)
-    E = W - V  # (m, 2) edges
-    L = np.linalg.norm(E, axis=1)
-    D = P[:, None, :] - V[None, :, :]  # (n, m, 2)
-    # point-segment distances
-    t = np.clip(np.einsum("nmk,mk->nm", D, E) / (L * L), 0.0, 1.0)
-    seg = np.linalg.norm(D - t[..., None] * E[None], axis=2).min(axis=1)
-    if V.shape[0] == 2:
-        return -seg
-    normal = np.column_stack([E[:, 1], -E[:, 0]]) / L[:, None]  # outward for counter-clockwise
-    s = np.einsum("nmk,mk->nm", D, normal).max(axis=1)  # <= 0 inside
-    return np.where(s <= 0.0, -s, -seg)
+    E = V[1] - V[0]  # a segment: the distance to it
+    t = np.clip(((P - V[0]) @ E) / (E @ E), 0.0, 1.0)
+    return -np.linalg.norm(P - V[0] - t[:, None] * E[None], axis=1)
+
+
+@dataclass(frozen=True, eq=False)
+class PolygonSet:
+    """Counter-clockwise convex polygons (of three vertices or more) padded to the largest by
+    repeating a polygon's first edge (a repeated edge leaves every min and max unchanged):
+    (H, M, 2) edge starts ``start`` and vectors ``edge`` [m], (H, M) lengths [m], (H, M, 2)
+    outward unit normals. :meth:`distances` is :func:`signed_distance` for many points, each
+    to its own polygon."""
+
+    start: np.ndarray
+    edge: np.ndarray
+    length: np.ndarray
+    normal: np.ndarray
+
+    @classmethod
+    def of(cls, hulls: list[np.ndarray]) -> PolygonSet:
+        m = max(h.shape[0] for h in hulls)
+        V, W = np.empty((len(hulls), m, 2)), np.empty((len(hulls), m, 2))
+        for i, h in enumerate(hulls):
+            k = h.shape[0]
+            V[i, :k], W[i, :k] = h, np.roll(h, -1, axis=0)
+            V[i, k:], W[i, k:] = V[i, 0], W[i, 0]
+        E = W - V
+        L = np.sqrt(E[..., 0] * E[..., 0] + E[..., 1] * E[..., 1])
+        return cls(V, E, L, np.stack([E[..., 1] / L, -E[..., 0] / L], axis=-1))
+
+    def distances(self, which: np.ndarray, points: np.ndarray) -> np.ndarray:
+        """(n,) signed distance [m] of each point (n, 2) [m] to its polygon ``which`` (n,): > 0 inside;
+        vectorised over the points, in chunks of :data:`CHUNK` (bounded temporaries on long walks)."""
+        out = np.empty(points.shape[0])
+        for a in range(0, points.shape[0], CHUNK):
+            c = slice(a, min(a + CHUNK, points.shape[0]))
+            w = which[c]
+            D = points[c, None, :] - self.start[w]  # (n, M, 2)
+            nrm = self.normal[w]
+            s = (D[..., 0] * nrm[..., 0] + D[..., 1] * nrm[..., 1]).max(axis=1)  # <= 0 inside
+            out[c] = -s
+            far = np.flatnonzero(s > 0.0)  # outside: the distance to the nearest edge or corner
+            if far.size:
+                D, E, L = D[far], self.edge[w[far]], self.length[w[far]]
+                t = np.clip((D[..., 0] * E[..., 0] + D[..., 1] * E[..., 1]) / (L * L), 0.0, 1.0)
+                gx, gy = D[..., 0] - t * E[..., 0], D[..., 1] - t * E[..., 1]
+                out[c][far] = -np.sqrt(gx * gx + gy * gy).min(axis=1)
+        return out
 
 
 def rectangle_corners(xmin: float, xmax: float, ymin: float, ymax: float) -> np.ndarray:

@@ -2,12 +2,10 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from hwpg_cli.dynamics.batched import chunks
-from hwpg_cli.geometry.polygons import HULL_DECIMALS, HULL_TOLERANCE, convex_hull, signed_distance
+from hwpg_cli.geometry.polygons import HULL_DECIMALS, HULL_TOLERANCE, PolygonSet, convex_hull, signed_distance
 from hwpg_cli.robot.robot_file import SIDES
 from hwpg_cli.validation.base import register_check
 from hwpg_cli.validation.context import CheckContext
@@ -54,7 +52,7 @@ def support_margins(ctx: CheckContext, zmps: list[np.ndarray]) -> list[np.ndarra
                 o[starts[i]:ends[i]] = signed_distance(h, z[starts[i]:ends[i]])
     if polygons:
         rows = np.concatenate([np.arange(starts[i], ends[i]) for i in polygons])
-        shapes = _Polygons.of([hulls[i] for i in polygons])
+        shapes = PolygonSet.of([hulls[i] for i in polygons])
         which = np.repeat(np.arange(len(polygons)), ends[polygons] - starts[polygons])
         for z, o in zip(zmps, out):
             o[rows] = shapes.distances(which, z[rows])
@@ -83,48 +81,6 @@ def _hull(points: np.ndarray) -> np.ndarray:
         if (E[:, 0] * np.roll(E[:, 1], -1) - E[:, 1] * np.roll(E[:, 0], -1) > HULL_TOLERANCE).all():
             return pts
     return convex_hull(points)
-
-
-@dataclass(frozen=True, eq=False)
-class _Polygons:
-    """Counter-clockwise polygons padded to the largest by repeating a polygon's first edge
-    (a repeated edge leaves every min and max unchanged): (H, M, 2) edge starts ``start`` and
-    vectors ``edge`` [m], (H, M) lengths [m], (H, M, 2) outward unit normals."""
-
-    start: np.ndarray
-    edge: np.ndarray
-    length: np.ndarray
-    normal: np.ndarray
-
-    @classmethod
-    def of(cls, hulls: list[np.ndarray]) -> _Polygons:
-        m = max(h.shape[0] for h in hulls)
-        V, W = np.empty((len(hulls), m, 2)), np.empty((len(hulls), m, 2))
-        for i, h in enumerate(hulls):
-            k = h.shape[0]
-            V[i, :k], W[i, :k] = h, np.roll(h, -1, axis=0)
-            V[i, k:], W[i, k:] = V[i, 0], W[i, 0]
-        E = W - V
-        L = np.sqrt(E[..., 0] * E[..., 0] + E[..., 1] * E[..., 1])
-        return cls(V, E, L, np.stack([E[..., 1] / L, -E[..., 0] / L], axis=-1))
-
-    def distances(self, which: np.ndarray, points: np.ndarray) -> np.ndarray:
-        """:func:`~hwpg_cli.geometry.polygons.signed_distance` of each point (n, 2) to its
-        polygon ``which`` (n,), vectorised over the points, in chunks (> 0 inside)."""
-        out = np.empty(points.shape[0])
-        for c in chunks(points.shape[0], _CHUNK):
-            w = which[c]
-            D = points[c, None, :] - self.start[w]  # (n, M, 2)
-            nrm = self.normal[w]
-            s = (D[..., 0] * nrm[..., 0] + D[..., 1] * nrm[..., 1]).max(axis=1)  # <= 0 inside
-            out[c] = -s
-            far = np.flatnonzero(s > 0.0)  # outside: the distance to the nearest edge or corner
-            if far.size:
-                D, E, L = D[far], self.edge[w[far]], self.length[w[far]]
-                t = np.clip((D[..., 0] * E[..., 0] + D[..., 1] * E[..., 1]) / (L * L), 0.0, 1.0)
-                gx, gy = D[..., 0] - t * E[..., 0], D[..., 1] - t * E[..., 1]
-                out[c][far] = -np.sqrt(gx * gx + gy * gy).min(axis=1)
-        return out
 
 
 def samples_after_liftoff(ctx: CheckContext, lag: int = LIFTOFF_LAG_SAMPLES) -> np.ndarray:
