@@ -15,6 +15,7 @@ import numpy as np
 
 from hwpg_cli import __version__
 from hwpg_cli.io.atomic import atomic_output
+from hwpg_cli.io.reading import text
 from hwpg_cli.simulate import verdict as thresholds
 from hwpg_cli.simulate.world import GRAVITY, PLACEMENT_CLEARANCE
 
@@ -132,6 +133,6 @@ def _columns(f, name: str, shape: tuple[int, ...]) -> tuple[str, ...] | None:
     from hwpg_cli.io.columns import column_names
 
     if name == "joint_positions" and "joints" in f:
-        joints = [j.decode() if isinstance(j, bytes) else str(j) for j in f["joints"].attrs.get("joint_names", [])]
+        joints = [text(j) for j in f["joints"].attrs.get("joint_names", [])]
         return tuple(joints[1:]) if len(shape) == 2 and len(joints) - 1 == shape[1] else None
     return column_names(f"{GROUP}/{name}", shape)

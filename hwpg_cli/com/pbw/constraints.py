@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hwpg_cli.errors import PlanRejected
-from hwpg_cli.geometry.polygons import convex_hull
+from hwpg_cli.geometry.polygons import convex_hull, placed_rectangle
 from hwpg_cli.robot.robot_file import SoleSpec
 from hwpg_cli.steps.footsteps import Pose2D, StepPlan, side_name
 from hwpg_cli.steps.timeline import Timeline
@@ -190,12 +190,8 @@ def shrunk_sole(sole: SoleSpec, mx: float, my: float) -> tuple[float, float, flo
 
 
 def sole_corners(pose: Pose2D, rect: tuple[float, float, float, float]) -> np.ndarray:
-    """(4, 2) corners of a sole rectangle placed at ``pose``, counter-clockwise."""
-    x0, x1, y0, y1 = rect
-    local = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
-    c, s = math.cos(pose.yaw), math.sin(pose.yaw)
-    R = np.array([[c, -s], [s, c]])
-    return local @ R.T + np.array([pose.x, pose.y])
+    """(4, 2) corners [m] of a sole rectangle placed at ``pose``, counter-clockwise."""
+    return placed_rectangle(pose.x, pose.y, pose.yaw, rect)
 
 
 def make_polygon(vertices: np.ndarray, phase: Phase) -> Polygon:
