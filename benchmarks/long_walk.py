@@ -5,8 +5,10 @@
 
 Each walk runs as its own ``hwpg plan`` process; printed per walk: steps, seconds of motion,
 process CPU and wall time, the peak resident memory of the process (``ru_maxrss``), and
-the memory per step beyond a one-step plan's peak (what a longer walk adds). Time should
-grow linearly with the length (CPU per step printed).
+the memory per step beyond a one-step plan's peak, and the slope from the previous walk
+(what each further step adds: the check of the collisions holds a fixed ~60 MB, which
+the first figure spreads over few steps). Time should grow linearly with the length
+(CPU per step printed).
 """
 
 from __future__ import annotations
@@ -51,14 +53,17 @@ def main() -> None:
         cpu0, _, rss0 = run(base, Path(d) / "one.h5")
         print(f"load average {os.getloadavg()[0]:.1f}; one-step plan: CPU {cpu0:.2f} s, peak RSS {rss0:.0f} MB")
         print(f"{'steps':>7}{'motion [s]':>12}{'CPU [s]':>10}{'wall [s]':>10}{'CPU/step [ms]':>15}"
-              f"{'peak RSS [MB]':>15}{'MB/step':>9}{'file [MB]':>11}")
+              f"{'peak RSS [MB]':>15}{'MB/step':>9}{'slope':>7}{'file [MB]':>11}")
+        last = (1, rss0)
         for n in lengths:
             script, out = Path(d) / f"walk{n}.txt", Path(d) / f"walk{n}.h5"
             script.write_text(walk(n))
             cpu, wall, rss = run(script, out)
             print(f"{n:>7}{0.8 * n + 4.8:>12.0f}{cpu:>10.1f}{wall:>10.1f}{(cpu - cpu0) / n * 1e3:>15.1f}"
-                  f"{rss:>15.0f}{(rss - rss0) / n:>9.3f}{out.stat().st_size / 1e6:>11.1f}", flush=True)
+                  f"{rss:>15.0f}{(rss - rss0) / n:>9.3f}{(rss - last[1]) / (n - last[0]):>7.3f}"
+                  f"{out.stat().st_size / 1e6:>11.1f}", flush=True)
             out.unlink()
+            last = (n, rss)
 
 
 if __name__ == "__main__":
