@@ -102,11 +102,14 @@ def cli_ratios(repeat: int) -> tuple[float, dict[str, list[float]]]:
         walk.write_text(long_walk(60.0))
         duration = None
         rows: dict[str, list[float]] = {"default (validation)": [], "--no-validate": []}
+        runs: dict[str, tuple[list[float], list[float]]] = {k: ([], []) for k in rows}
         for _ in range(repeat):  # interleaved: the load of a shared machine hits every figure alike
             for label, opts in (("default (validation)", ()), ("--no-validate", ("--no-validate",))):
                 base = cli_cpu(trivial, Path(d) / "t.h5", *opts)
                 long = cli_cpu(walk, Path(d) / "w.h5", *opts)
                 rows[label].append(long - base)
+                runs[label][0].append(base)
+                runs[label][1].append(long)
             if duration is None:
                 import h5py
 
@@ -118,6 +121,10 @@ def cli_ratios(repeat: int) -> tuple[float, dict[str, list[float]]]:
         ratios = sorted(duration / c for c in cpu)
         print(f"{label:<22} CPU {min(cpu):.2f}–{max(cpu):.2f} s  => {ratios[-1]:.0f}x real time best, "
               f"{statistics.median(ratios):.0f}x median")
+        # noise only adds CPU: each process's least CPU is its cost, their difference the walk's
+        base, long = runs[label]
+        print(f"{'':<22} least walk − least one-step: {min(long):.2f} − {min(base):.2f} s => "
+              f"{duration / (min(long) - min(base)):.0f}x (one-step plans {min(base):.2f}–{max(base):.2f} s)")
     assert duration is not None
     return duration, rows
 
