@@ -20,6 +20,7 @@ import numpy as np
 
 from hwpg_cli.geometry.polygons import rectangle_corners, world_corners
 from hwpg_cli.geometry.rotations import quat_to_matrix
+from hwpg_cli.io.reading import text
 from hwpg_cli.robot.robot_file import SIDES
 
 #: datasets the checks read when present (everything else in a file is ignored)
@@ -112,7 +113,7 @@ class CheckContext:
     def attr(self, name: str, default: Any = None) -> Any:
         v = self.attrs.get(name, default)
         if isinstance(v, bytes):
-            v = v.decode("utf-8", errors="replace")
+            v = text(v)
         if isinstance(v, np.generic):
             v = v.item()
         return v
@@ -193,7 +194,7 @@ class CheckContext:
 
     def joint_names(self) -> list[str]:
         names = self.attrs.get("joints/joint_names")
-        return [n.decode() if isinstance(n, bytes) else str(n) for n in names] if names is not None else []
+        return [text(n) for n in names] if names is not None else []
 
     def leg_joints(self) -> dict[str, list[str]]:
         legs = self.attr("joints/legs")

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from hwpg_cli.errors import ValidationFailed
+from hwpg_cli.io.reading import text
 from hwpg_cli.validation.report import ValidationReport
 
 
@@ -43,9 +44,7 @@ def stored_verdict(f: Any) -> tuple[bool, str] | None:
     if "validation" not in f:
         return None
     attrs = f["validation"].attrs
-    failed = attrs.get("failed", "")
-    failed = failed.decode() if isinstance(failed, bytes) else str(failed)
-    return bool(attrs.get("passed", True)), failed
+    return bool(attrs.get("passed", True)), text(attrs.get("failed", ""))
 
 
 def simulation_note(path: Path) -> str:
