@@ -7,6 +7,7 @@ import numpy as np
 import hwpg_cli.core  # noqa: F401  (registers the core parameters this strategy reads)
 from hwpg_cli.com.base import ComProblem, ComTrajectory, register_com_generator
 from hwpg_cli.com.preview import preview_control, preview_gains
+from hwpg_cli.core.context import StageContext
 from hwpg_cli.language.registry import REGISTRY
 
 NAME = "Kajita preview control"
@@ -22,7 +23,7 @@ class KajitaPreviewCom:
     name = NAME
 
     @classmethod
-    def from_context(cls, ctx) -> KajitaPreviewCom:
+    def from_context(cls, ctx: StageContext) -> KajitaPreviewCom:
         return cls()
 
     def generate(self, problem: ComProblem) -> ComTrajectory:

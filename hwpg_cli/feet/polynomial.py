@@ -23,6 +23,7 @@ import math
 import numpy as np
 
 import hwpg_cli.core  # noqa: F401  (registers the core parameters read here)
+from hwpg_cli.core.context import StageContext
 from hwpg_cli.feet.base import FeetTrajectories, FootTrajectory, landed_until, register_foot_trajectory
 from hwpg_cli.feet.pitch_limits import AnklePitch, check_omega, pitch_profile, pivot_profile, turn_time
 from hwpg_cli.language.registry import REGISTRY
@@ -108,7 +109,7 @@ class PolynomialFeet:
         self.where = where
 
     @classmethod
-    def from_context(cls, ctx) -> PolynomialFeet:
+    def from_context(cls, ctx: StageContext) -> PolynomialFeet:
         return cls(ctx.params.step_height, ctx.params.omega, omega_ankles(ctx), ctx.state.where("omega"))
 
     def generate(self, plan: StepPlan, timeline: Timeline, sole: SoleSpec) -> FeetTrajectories:

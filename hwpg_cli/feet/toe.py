@@ -69,6 +69,7 @@ import numpy as np
 import hwpg_cli.core  # noqa: F401  (registers :singlesupporttime, read here and by the polynomial feet)
 from hwpg_cli.com.base import ComTrajectory
 from hwpg_cli.core.algorithms import Algorithm, register_algorithm
+from hwpg_cli.core.context import StageContext
 from hwpg_cli.feet.base import FeetTrajectories, FootTrajectory, ToeJoint, landed_until, register_foot_trajectory
 from hwpg_cli.feet.polynomial import MODULATION, quintic_blend
 from hwpg_cli.feet.toe_parameters import (  # noqa: F401  (re-exported: the toe gait's parameters)
@@ -199,7 +200,7 @@ class ToeFeet:
         self.mass = mass
 
     @classmethod
-    def from_context(cls, ctx) -> ToeFeet:
+    def from_context(cls, ctx: StageContext) -> ToeFeet:
         spec = ctx.robot.spec
         return cls(ctx.params.step_height, toe_parameters(spec, ctx.state.values, ctx.state), float(ctx.robot.mass))
 

@@ -54,7 +54,7 @@ import numpy as np
 
 from hwpg_cli.core import stages
 from hwpg_cli.core.algorithms import ALGORITHMS
-from hwpg_cli.core.context import is_multibody
+from hwpg_cli.core.context import StageContext, is_multibody
 from hwpg_cli.core.stages import References
 from hwpg_cli.errors import BadInput, OutOfReach, PlanRejected
 from hwpg_cli.feet.step_over import MARGIN_DEFAULT, FootProfile, default_trailing_pitch
@@ -193,7 +193,7 @@ class StepOverPlanner:
         self._layouts: dict = {}
 
     @classmethod
-    def from_context(cls, ctx) -> StepOverPlanner:
+    def from_context(cls, ctx: StageContext) -> StepOverPlanner:
         return cls(ctx)
 
     # -- footholds ------------------------------------------------------------------------------

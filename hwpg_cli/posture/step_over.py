@@ -25,6 +25,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from hwpg_cli.core.context import StageContext
 from hwpg_cli.errors import JointLimitExceeded
 from hwpg_cli.feet.base import FeetTrajectories
 from hwpg_cli.feet.polynomial import quintic_blend
@@ -109,7 +110,7 @@ class StepOverUpperBody(WaistBoundRealization):
         self.torso_yaw = torso_yaw_joint(robot)
 
     @classmethod
-    def from_context(cls, ctx) -> StepOverUpperBody:
+    def from_context(cls, ctx: StageContext) -> StepOverUpperBody:
         state = ctx.state
         return cls(ctx.robot, ctx.params.arm_gain, ctx.com_reference, obstacle_from_state(state),
                    math.radians(float(state.values.get("stepoverwaistyaw", WAIST_YAW_DEFAULT))))

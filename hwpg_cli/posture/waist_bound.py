@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from hwpg_cli.core.context import StageContext, is_multibody
 from hwpg_cli.errors import JointLimitExceeded, OutOfReach
 from hwpg_cli.feet.base import FeetTrajectories
 from hwpg_cli.feet.pitch_limits import OmegaSetting, PitchLimitError, ankle_pitches, omega_refusal
@@ -62,11 +63,14 @@ class WaistBoundRealization:
         self.foot_ahead0 = {"left": left.translation[0] - q0[0], "right": right.translation[0] - q0[0]}
 
     @classmethod
-    def from_context(cls, ctx) -> WaistBoundRealization:
+    def from_context(cls, ctx: StageContext) -> WaistBoundRealization:
+        robot = ctx.robot
+        if not is_multibody(robot):  # the pipeline realizes postures of multibody robots only
+            raise TypeError(f"{cls.__name__} needs a multibody robot, not a point mass")
         omega = None
         if ctx.params.omega != 0.0:
-            omega = OmegaSetting(ctx.params.omega, ctx.state.where("omega"), tuple(ankle_pitches(ctx.robot)))
-        return cls(ctx.robot, ctx.params.arm_gain, ctx.com_reference, omega)
+            omega = OmegaSetting(ctx.params.omega, ctx.state.where("omega"), tuple(ankle_pitches(robot)))
+        return cls(robot, ctx.params.arm_gain, ctx.com_reference, omega)
 
     def base_poses(self, com: np.ndarray, com_yaw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         Rz = yaw_to_matrix(com_yaw)

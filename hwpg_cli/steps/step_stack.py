@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 
 import hwpg_cli.core  # noqa: F401  (registers the core parameters read here)
+from hwpg_cli.core.context import StageContext
 from hwpg_cli.language.parser import ScriptState, StepInstruction
 from hwpg_cli.steps.arc import arc_steps
 from hwpg_cli.steps.base import register_step_planner
@@ -158,7 +159,7 @@ class StepStack:
     posture: str | None = None
 
     @classmethod
-    def from_context(cls, ctx) -> StepStack:
+    def from_context(cls, ctx: StageContext) -> StepStack:
         return cls()
 
     def build(self, ctx) -> StepPlan:

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
@@ -19,12 +19,10 @@ class ZmpReference:
     Attributes:
         xy: (N, 2) ZMP [m], world.
         yaw: (N,) yaw of the ZMP frame [rad] (the CoM and waist yaw follow it).
-        extra: strategy-specific per-sample data (e.g. the toe gait's phases).
     """
 
     xy: np.ndarray
     yaw: np.ndarray
-    extra: dict = field(default_factory=dict)
 
 
 class ZmpReferenceGenerator(Strategy, Protocol):

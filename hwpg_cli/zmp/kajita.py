@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from hwpg_cli.core.context import StageContext
 from hwpg_cli.language.registry import REGISTRY
 from hwpg_cli.robot.robot_file import SoleSpec
 from hwpg_cli.steps.footsteps import StepPlan
@@ -86,7 +87,7 @@ class KajitaZmpReference:
         self.spread = spread
 
     @classmethod
-    def from_context(cls, ctx) -> KajitaZmpReference:
+    def from_context(cls, ctx: StageContext) -> KajitaZmpReference:
         v = ctx.state.values
         return cls(zmp_smoothing(ctx.state, ctx.robot.spec), ctx.robot.spec.sole, float(v[MARGIN]), SPREAD)
 

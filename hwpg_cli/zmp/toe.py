@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from hwpg_cli.core.context import StageContext
 from hwpg_cli.feet.toe import HEEL_MARGIN, ToeParameters, sole_centre_y, sole_point, toe_parameters, toe_steps
 from hwpg_cli.language.registry import REGISTRY
 from hwpg_cli.steps.footsteps import StepPlan
@@ -78,7 +79,7 @@ class ToeZmpReference:
         self.state = state
 
     @classmethod
-    def from_context(cls, ctx) -> ToeZmpReference:
+    def from_context(cls, ctx: StageContext) -> ToeZmpReference:
         spec = ctx.robot.spec
         return cls(toe_parameters(spec, ctx.state.values, ctx.state), spec.sole, ctx.state)
 
@@ -141,7 +142,7 @@ class ToeZmpReference:
         last_step = plan.steps[-1]
         mid = 0.5 * (sole_point(last_step.support, centre_x, yc) + sole_point(last_step.target, centre_x, yc))
         end_standing(sm, timeline, yaw, th, mid)
-        return ZmpReference(xy=sm.out, yaw=yaw, extra={"toe_steps": steps})
+        return ZmpReference(xy=sm.out, yaw=yaw)
 
 
 for _name in ("singlesupporttime", "doublesupporttime"):

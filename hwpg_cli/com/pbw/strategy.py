@@ -21,6 +21,7 @@ from hwpg_cli.com.cart_table import integrate_jerk
 from hwpg_cli.com.kajita import cart_table_trajectory
 from hwpg_cli.com.pbw.commands import NAME, PbwSettings, read_settings
 from hwpg_cli.core.algorithms import Algorithm, register_algorithm
+from hwpg_cli.core.context import StageContext
 from hwpg_cli.errors import PlanRejected
 
 if TYPE_CHECKING:
@@ -50,7 +51,7 @@ class PbwQpCom:
         self.settings = settings
 
     @classmethod
-    def from_context(cls, ctx) -> PbwQpCom:
+    def from_context(cls, ctx: StageContext) -> PbwQpCom:
         return cls(read_settings(ctx.state, ctx.params.period))
 
     def generate(self, problem: ComProblem) -> PbwTrajectory:
