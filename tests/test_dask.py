@@ -1,8 +1,8 @@
 """Batches on a real Dask cluster: a ``dask scheduler`` and two ``dask worker`` processes on 127.0.0.1.
 
-Checked against a local run of the same sweep: one sweep of 24 plans, 4 of which
-stand and are replayed (``--simulate``), with a worker killed in the middle of it,
-gives the local run's summary rows and files (bit for bit); Ctrl-C on the client,
+Checked against a local run of the same sweep: one sweep of 36 jobs, 24 plans that
+stand and are replayed (``--simulate``) and 12 that fail, with a worker killed in the
+middle of it, gives the local run's summary rows and files (bit for bit); Ctrl-C on the client,
 an unreachable scheduler, the robot built once per worker. One cluster serves
 every test of the module (starting one takes seconds); the walks are one or two
 steps. Behind the ``dask`` marker (CI runs it; ``-m 'not dask'`` skips it).
@@ -30,8 +30,11 @@ distributed = pytest.importorskip("distributed")
 GOOD = ":stepseq 0.0 -0.085 0.0 0.2 0.17 0.0 0.0 -0.17 0.0\n"
 TYPO = ":stepheigth 0.05\n" + GOOD                              # bad input: exit 2
 ONE_STEP = ":stepseq 0.0 -0.085 0.0 0.2 0.17 0.0\n"                # the shortest walk to replay
-#: steps of 0.65 to 0.8 m, out of Talos' reach: rejected while planning (exit 3), so no file and no replay
-FAR = {f"far{i}": f":stepseq 0.0 -0.085 0.0 {0.65 + 0.05 * i:g} 0.17 0.0\n" for i in range(4)}
+#: four one-step walks (steps of 0.2, 0.15, 0.1 and 0.05 m) that Talos plans and stands
+ONE_STEPS = {"one": ONE_STEP,
+             **{f"one{i}": ONE_STEP.replace("0.2 0.17", f"{0.2 - 0.05 * i:g} 0.17") for i in (1, 2, 3)}}
+#: a step of 0.7 m, out of Talos' reach: rejected while planning (exit 3), so no file and no replay
+FAR = ":stepseq 0.0 -0.085 0.0 0.7 0.17 0.0\n"
 #: attributes that say when or how fast, and HDF5's dimension-scale references (addresses in the file)
 CLOCK = {"created", "wall_time", "DIMENSION_LIST", "REFERENCE_LIST"}
 
@@ -62,8 +65,8 @@ def cluster(tmp_path_factory):
 @pytest.fixture
 def client_dir(tmp_path):
     """The client's folder: its scripts (relative names; the workers run elsewhere) and output folders."""
-    for name, text in (("a", GOOD), ("b", GOOD.replace("0.2 0.17", "0.15 0.17")), ("typo", TYPO), ("one", ONE_STEP),
-                       *FAR.items()):
+    for name, text in (("a", GOOD), ("b", GOOD.replace("0.2 0.17", "0.15 0.17")), ("typo", TYPO), ("far0", FAR),
+                       *ONE_STEPS.items()):
         (tmp_path / f"{name}.txt").write_text(text)
     for sub in ("local", "cluster"):
         (tmp_path / sub).mkdir()
@@ -168,10 +171,10 @@ def test_ctrl_c_cancels_the_remaining_jobs_and_leaves_no_file(cluster, client_di
 def test_a_worker_killed_in_a_sweep_with_replays_loses_nothing_and_it_is_the_local_sweep(cluster, client_dir):
     from hwpg_cli.batch.work import robot_loads
 
-    # 6 scripts x 4 = 24 plans: one.txt's 4 stand and are replayed, the 16 out of reach are rejected while
-    # planning (no file to replay), typo.txt's 4 are bad input; the replays come in the middle of the sweep
-    batch = ("far0.txt", "far1.txt", "one.txt", "far2.txt", "typo.txt", "far3.txt",
-             "--sweep", "stepheight=0.03,0.06", "--sweep", "singlesupporttime=0.7,0.8", "--simulate")
+    # 6 scripts x 6 = 36 jobs: the 4 one-step walks' 24 plans stand and are replayed, far0.txt's 6 are out of
+    # reach, rejected while planning (no file to replay), typo.txt's 6 are bad input
+    batch = ("one.txt", "far0.txt", "one1.txt", "typo.txt", "one2.txt", "one3.txt",
+             "--sweep", "stepheight=0.03,0.045,0.06", "--sweep", "singlesupporttime=0.7,0.8", "--simulate")
     local = hwpg("plan", *batch, "-o", "local/", "-j", "2", "-q", "--summary", "local/s.json", cwd=client_dir)
     lc, _, lerr = finish(local)
     assert lc == 2, lerr  # bad input (typo) outranks the rejections (far)
@@ -187,16 +190,17 @@ def test_a_worker_killed_in_a_sweep_with_replays_loses_nothing_and_it_is_the_loc
     cluster.kill("w1")  # with jobs on it, the first replayed file written
     written_before_kill = len(list((client_dir / "cluster").glob("*.h5")))
     rc, rout, rerr = finish(remote)
-    assert 0 < written_before_kill < 4 and jobs_on_w1 > 0, "the worker was killed midway, with jobs"
+    assert 0 < written_before_kill < 24 and jobs_on_w1 > 0, "the worker was killed midway, with jobs"
     assert rc == 2, rerr
     rows = assert_same_rows(client_dir / "local/s.json", client_dir / "cluster/s.json")
-    assert len(rows) == 24 and sum(r["exit_code"] == 0 for r in rows) == 4
+    assert len(rows) == 36 and sum(r["exit_code"] == 0 for r in rows) == 24
     assert {r["verdict"] for r in rows} == {"ok", "rejected", "bad input"}  # failures are rows
     stood = [r for r in rows if r["simulation"]]
-    assert [Path(r["script"]).name for r in stood] == ["one.txt"] * 4  # every plan made was replayed
+    # every plan made was replayed
+    assert sorted(Path(r["script"]).stem for r in stood) == sorted(name for name in ONE_STEPS for _ in range(6))
     assert {r["simulation"] for r in stood} == {"stood"} and all(r["validation"] for r in stood)
     assert "simulation" in rout and "validation" in rout  # the table's columns
-    assert rerr.strip().splitlines()[-1] == "hwpg: error: 20 of 24 plans failed"
+    assert rerr.strip().splitlines()[-1] == "hwpg: error: 12 of 36 plans failed"
     assert "\r" not in rerr and "Traceback" not in rerr  # no progress line when stderr is piped
     assert_same_files(client_dir / "local", client_dir / "cluster")
     with h5py.File(client_dir / "cluster" / "one_stepheight=0.06_singlesupporttime=0.8.h5") as f:
