@@ -2,8 +2,9 @@
 
 Roll-pitch-yaw is URDF's (and hrpsys's) convention: R = Rz(yaw)·Ry(pitch)·Rx(roll). Every
 function takes a stack of any leading shape (…, 4), (…, 3, 3) or (…, 3) and returns the same
-leading shape. scipy.spatial is imported on the first call only: it costs about 0.1 s and most
-commands (``--help``, reading files) never rotate anything.
+leading shape. scipy.spatial is imported on the first call only: ``--help`` and most readers never
+rotate anything, but every plan and replay does, and pays 0.12-0.37 s of CPU once per process for
+it (scipy.spatial's ``__init__`` also imports scipy.sparse and the k-d tree; measured at load 1-2).
 """
 
 from __future__ import annotations
