@@ -4,13 +4,15 @@
     python benchmarks/plan_speed.py --repeat 5
     python benchmarks/plan_speed.py --markdown # also the README's performance table, machine included
 
-Three figures per walk:
-- per stage (median of the repeats), in-process, the robot model already loaded;
-- the whole plan in-process (parse, plan, write the HDF5 file);
-- the validation checks that ``hwpg plan`` runs after planning (``--no-validate`` skips them);
+Figures, for the Talos listing-1 walk and a 60 s straight walk:
+- per stage (wall, median of the repeats), in-process, the robot model already loaded;
+- process CPU in-process, least of the repeats: the plan alone (parse and PatternGenerator.run),
+  the HDF5 write, the validation checks ``hwpg plan`` runs after planning (``--no-validate``
+  skips them), and their sums;
 - ``hwpg plan`` of a trivial script from a cold process (imports and validation included);
 - ``hwpg plan`` of the 60 s walk by process CPU time minus that of a one-step plan, with and
-  without validation (the real-time ratio a sweep pays), best and median of the runs.
+  without validation (the real-time ratio a sweep pays): the least walk minus the least one-step
+  plan of interleaved runs, and the range of the pairs.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -45,42 +48,57 @@ def long_walk(seconds: float = 60.0) -> str:
     return ":stepseq " + "\n  ".join(steps) + "\n"
 
 
-def bench(name: str, text: str, robot, spec, repeat: int) -> tuple[int, float, list[float]]:
-    """Print the stages' costs of ``text``; return (samples, seconds of motion, CPU of each run [s])."""
-    walls, cpus, stages = [], [], []
-    rows = 0
-    duration = 0.0
+@dataclass(frozen=True)
+class WalkFigures:
+    """Process CPU of each repeat [s]: the plan alone (parse + PatternGenerator.run), the HDF5
+    write, the validation checks; ``rows`` samples, ``duration`` seconds of motion."""
+
+    rows: int
+    duration: float
+    plan: list[float]
+    write: list[float]
+    validation: list[float]
+
+
+def bench(name: str, text: str, robot, spec, repeat: int) -> WalkFigures:
+    """Print the stages' costs of ``text`` and the CPU of plan, write and validation, in-process."""
+    from hwpg_cli.validation import inputs_from_datasets, run_checks
+
+    plan_cpu, write_cpu, check_cpu, stages = [], [], [], []
     with tempfile.TemporaryDirectory() as d:
         out = Path(d) / "walk.h5"
         for _ in range(repeat):
-            w0, c0 = time.perf_counter(), time.process_time()
-            state = parse_text(text, name)
-            gen = PatternGenerator(spec, state, robot)
-            result = gen.run()
+            c0 = time.process_time()
+            result = PatternGenerator(spec, parse_text(text, name), robot).run()
+            c1 = time.process_time()
             with atomic_output(out) as tmp:
                 write_plan(result, tmp, text, name)
-            walls.append(time.perf_counter() - w0)
-            cpus.append(time.process_time() - c0)
+            c2 = time.process_time()
+            contents = plan_contents(result, text, name)
+            c3 = time.process_time()
+            report = run_checks(*inputs_from_datasets(contents[1], contents[0], contents[2]), robot=robot)
+            check_cpu.append(time.process_time() - c3)
+            plan_cpu.append(c1 - c0)
+            write_cpu.append(c2 - c1)
             stages.append(result.timings)
-            rows, duration = result.time.shape[0], float(result.time[-1])
-    print(f"\n## {name}: {rows} samples, {duration:.2f} s of motion")
-    print(f"{'stage':<28}{'wall [ms]':>10}")
+    fig = WalkFigures(result.time.shape[0], float(result.time[-1]), plan_cpu, write_cpu, check_cpu)
+    print(f"\n## {name}: {fig.rows} samples, {fig.duration:.2f} s of motion ({repeat} repeats)")
+    print(f"{'stage':<28}{'wall [ms]':>10}   (median)")
     for key in stages[0]:
-        if key == "robot":
-            continue
-        print(f"{key:<28}{statistics.median(s[key] for s in stages) * 1e3:>10.1f}")
-    wall, cpu = statistics.median(walls), statistics.median(cpus)
-    print(f"{'whole plan + HDF5 write':<28}{wall * 1e3:>10.1f}   (CPU {cpu * 1e3:.1f} ms)")
-    print(f"=> {duration / wall:.0f} s of motion planned per s of compute (wall), {duration / cpu:.0f} (CPU); "
-          f"best run {duration / min(walls):.0f}x (wall), {duration / min(cpus):.0f}x (CPU)")
-    from hwpg_cli.validation import inputs_from_datasets, run_checks
+        if key != "robot":
+            print(f"{key:<28}{statistics.median(s[key] for s in stages) * 1e3:>10.1f}")
+    print(f"{'CPU [ms]':<28}{'least':>10}{'median':>10}   real-time ratio (least CPU)")
+    for label, cpu in (("plan", plan_cpu), ("HDF5 write", write_cpu), ("validation (8 checks)", check_cpu),
+                       ("plan + write", _sums(plan_cpu, write_cpu)),
+                       ("plan + write + validation", _sums(plan_cpu, write_cpu, check_cpu))):
+        print(f"{label:<28}{min(cpu) * 1e3:>10.1f}{statistics.median(cpu) * 1e3:>10.1f}   "
+              f"{fig.duration / min(cpu):.0f}x")
+    print(f"(validation: {report.verdict_line()})")
+    return fig
 
-    contents = plan_contents(result, text, name)
-    run_checks(*inputs_from_datasets(contents[1], contents[0], contents[2]), robot=robot)  # meshes loaded once
-    t = time.perf_counter()
-    report = run_checks(*inputs_from_datasets(contents[1], contents[0], contents[2]), robot=robot)
-    print(f"{'validation (8 checks)':<28}{(time.perf_counter() - t) * 1e3:>10.1f}   ({report.verdict_line()})")
-    return rows, duration, cpus
+
+def _sums(*runs: list[float]) -> list[float]:
+    return [sum(r) for r in zip(*runs)]
 
 
 def cli_cpu(script: Path, out: Path, *options: str) -> float:
@@ -92,41 +110,55 @@ def cli_cpu(script: Path, out: Path, *options: str) -> float:
     return (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
 
 
-def cli_ratios(repeat: int) -> tuple[float, dict[str, list[float]]]:
-    """Real-time ratio of ``hwpg plan`` by process CPU: the 60 s walk minus a trivial one-step plan.
+@dataclass(frozen=True)
+class CliFigures:
+    """Process CPU [s] of each ``hwpg plan`` run, per option set: the one-step plans and the walks."""
 
-    Returns the walk's seconds of motion and, per option set, the CPU differences [s]."""
+    duration: float
+    one_step: dict[str, list[float]]
+    walk: dict[str, list[float]]
+
+    def least_difference(self, label: str) -> float:
+        """The least walk CPU minus the least one-step CPU [s]: noise only ever adds CPU to a
+        process, so each least is the nearest to its cost, and the difference is the walk's."""
+        return min(self.walk[label]) - min(self.one_step[label])
+
+    def pair_ratios(self, label: str) -> list[float]:
+        """The real-time ratio of each interleaved (one-step, walk) pair, sorted."""
+        return sorted(self.duration / (w - b) for b, w in zip(self.one_step[label], self.walk[label]))
+
+
+OPTIONS = {"default (validation)": (), "--no-validate": ("--no-validate",)}
+
+
+def cli_ratios(repeat: int) -> CliFigures:
+    """``hwpg plan`` of the 60 s walk and of a trivial one-step plan, by process CPU, interleaved
+    (the load of a shared machine hits every figure alike)."""
     with tempfile.TemporaryDirectory() as d:
         trivial, walk = Path(d) / "trivial.txt", Path(d) / "walk60.txt"
         trivial.write_text(":stepseq 0.0 -0.085 0.0 0.0 0.17 0.0\n")
         walk.write_text(long_walk(60.0))
-        duration = None
-        rows: dict[str, list[float]] = {"default (validation)": [], "--no-validate": []}
-        runs: dict[str, tuple[list[float], list[float]]] = {k: ([], []) for k in rows}
-        for _ in range(repeat):  # interleaved: the load of a shared machine hits every figure alike
-            for label, opts in (("default (validation)", ()), ("--no-validate", ("--no-validate",))):
-                base = cli_cpu(trivial, Path(d) / "t.h5", *opts)
-                long = cli_cpu(walk, Path(d) / "w.h5", *opts)
-                rows[label].append(long - base)
-                runs[label][0].append(base)
-                runs[label][1].append(long)
-            if duration is None:
-                import h5py
+        one_step: dict[str, list[float]] = {k: [] for k in OPTIONS}
+        walks: dict[str, list[float]] = {k: [] for k in OPTIONS}
+        for _ in range(repeat):
+            for label, opts in OPTIONS.items():
+                one_step[label].append(cli_cpu(trivial, Path(d) / "t.h5", *opts))
+                walks[label].append(cli_cpu(walk, Path(d) / "w.h5", *opts))
+        import h5py
 
-                with h5py.File(Path(d) / "w.h5", "r") as f:
-                    duration = float(f["time"][-1])
-    print(f"\n## hwpg plan, process CPU of the 60 s walk minus a one-step plan ({repeat} runs, "
+        with h5py.File(Path(d) / "w.h5", "r") as f:
+            duration = float(f["time"][-1])
+    fig = CliFigures(duration, one_step, walks)
+    print(f"\n## hwpg plan, process CPU of the 60 s walk minus a one-step plan ({repeat} interleaved runs, "
           f"load average {os.getloadavg()[0]:.1f})")
-    for label, cpu in rows.items():
-        ratios = sorted(duration / c for c in cpu)
-        print(f"{label:<22} CPU {min(cpu):.2f}–{max(cpu):.2f} s  => {ratios[-1]:.0f}x real time best, "
-              f"{statistics.median(ratios):.0f}x median")
-        # noise only adds CPU: each process's least CPU is its cost, their difference the walk's
-        base, long = runs[label]
-        print(f"{'':<22} least walk − least one-step: {min(long):.2f} − {min(base):.2f} s => "
-              f"{duration / (min(long) - min(base)):.0f}x (one-step plans {min(base):.2f}–{max(base):.2f} s)")
-    assert duration is not None
-    return duration, rows
+    for label in OPTIONS:
+        diff, ratios = fig.least_difference(label), fig.pair_ratios(label)
+        print(f"{label:<22} least walk − least one-step: {min(walks[label]):.2f} − {min(one_step[label]):.2f} s "
+              f"= {diff:.2f} s => {duration / diff:.0f}x real time")
+        print(f"{'':<22} one-step plans {min(one_step[label]):.2f}–{max(one_step[label]):.2f} s, walks "
+              f"{min(walks[label]):.2f}–{max(walks[label]):.2f} s; pairs {ratios[0]:.0f}x–{ratios[-1]:.0f}x, "
+              f"median {statistics.median(ratios):.0f}x")
+    return fig
 
 
 def machine() -> str:
@@ -140,23 +172,22 @@ def machine() -> str:
     return f"{model}, {os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f}"
 
 
-def table(walks: list[tuple[str, int, float, list[float]]], cli: tuple[float, dict[str, list[float]]],
-          where: str) -> str:
+def table(walks: list[tuple[str, WalkFigures]], cli: CliFigures, where: str) -> str:
     """The README's performance table (markdown) from the figures of one run."""
-    out = [f"Measured by `python benchmarks/plan_speed.py --markdown` on {where}; process CPU time "
-           "(the machine is shared: wall times there are longer).", "",
-           "| what | motion | CPU | real-time ratio (best / median) |", "| --- | --- | --- | --- |"]
-    for name, rows, duration, cpus in walks:
-        ratios = sorted(duration / c for c in cpus)
-        out.append(f"| plan + HDF5 write in-process, {name} ({rows:,} samples) | {duration:.1f} s | "
-                   f"{statistics.median(cpus) * 1e3:.0f} ms | {ratios[-1]:.0f}× / {statistics.median(ratios):.0f}× |")
-    duration, per_option = cli
-    for label, cpu in per_option.items():
-        ratios = sorted(duration / c for c in cpu)
+    out = [f"Measured by `python benchmarks/plan_speed.py --markdown` on {where}; process CPU time, the least "
+           "of the repeats (the machine is shared: wall times there are longer).", "",
+           "| what | motion | CPU | real-time ratio |", "| --- | --- | --- | --- |"]
+    for name, w in walks:
+        for what, cpu in (("plan in-process", w.plan), ("plan + HDF5 write in-process", _sums(w.plan, w.write)),
+                          ("validation in-process", w.validation)):
+            out.append(f"| {what}, {name} ({w.rows:,} samples) | {w.duration:.1f} s | {min(cpu) * 1e3:.0f} ms | "
+                       f"{w.duration / min(cpu):.0f}× |")
+    for label in OPTIONS:
         what = "`hwpg plan`, 60 s walk, default (validation included)" if label.startswith("default") else \
             "`hwpg plan --no-validate`, 60 s walk"
-        out.append(f"| {what}, minus a one-step plan | {duration:.1f} s | {min(cpu):.2f}–{max(cpu):.2f} s | "
-                   f"{ratios[-1]:.0f}× / {statistics.median(ratios):.0f}× |")
+        diff, ratios = cli.least_difference(label), cli.pair_ratios(label)
+        out.append(f"| {what}, least minus least of a one-step plan (pairs: {ratios[0]:.0f}×–{ratios[-1]:.0f}×) | "
+                   f"{cli.duration:.1f} s | {diff:.2f} s | {cli.duration / diff:.0f}× |")
     return "\n".join(out)
 
 
@@ -184,11 +215,11 @@ def main() -> None:
     t = time.perf_counter()
     robot = load_robot(spec)
     print(f"Talos model load: {(time.perf_counter() - t) * 1e3:.0f} ms (once per process)")
-    walks = [("Talos listing 1", *bench("talos-listing1", (ROOT / "commands/talos-listing1.txt").read_text(), robot,
+    walks = [("Talos listing 1", bench("talos-listing1", (ROOT / "commands/talos-listing1.txt").read_text(), robot,
                                          spec, args.repeat)),
-             ("60 s walk", *bench("talos-60s", long_walk(60.0), robot, spec, max(1, args.repeat // 2)))]
+             ("60 s walk", bench("talos-60s", long_walk(60.0), robot, spec, args.repeat))]
     print(f"\nhwpg plan of a trivial script from a cold process: {cold_process():.2f} s (best of 3)")
-    cli = cli_ratios(max(2, args.repeat // 2))
+    cli = cli_ratios(args.repeat)
     if args.markdown:
         print("\n" + table(walks, cli, f"{where} at the start, {os.getloadavg()[0]:.1f} at the end"))
 
