@@ -26,9 +26,11 @@ def reference_loop(model, z, nl, x0, s0):
     return np.array(out)
 
 
-def test_block_simulation_equals_the_sample_by_sample_law():
+@pytest.mark.parametrize("tail", [800, 817, 1])  # whole blocks of samples, a partial last one, a very short walk
+def test_block_simulation_equals_the_sample_by_sample_law(tail):
     rng = np.random.default_rng(3)
     z = np.concatenate((np.zeros(700), np.cumsum(rng.normal(scale=1e-3, size=900)), np.full(800, 0.1)))
+    z = z[: len(z) - 800 + tail] if tail > NL else z[: NL + tail]
     x0 = np.array([0.01, 0.02, -0.1])
     fast = preview_control(MODEL, z[:, None], NL, x0=x0[:, None], integral0=np.array([0.3]))[:, :, 0]
     slow = reference_loop(MODEL, z, NL, x0, 0.3)

@@ -129,10 +129,11 @@ class _ClosedLoop:
     With :math:`X = [x; s]` and input :math:`u_k = [w_k, z_k]`,
     :math:`X_{k+1} = \Phi X_k + \Gamma u_k`. Over a block of ``m`` samples,
     :math:`X_{k_0+i} = \Phi^i X_{k_0} + \sum_{j<i} \Phi^{i-1-j}\Gamma u_{k_0+j}`:
-    one matrix product per block instead of a Python step per sample.
+    The inputs' part of every block is one matrix product for the whole walk; a 4 × 4 step per
+    block carries the state from block to block, instead of a Python step per sample.
     """
 
-    BLOCK = 64
+    BLOCK = 32
 
     def __init__(self, model: CartTable, g: PreviewGains):
         A, B, C = model.A, model.B, model.C
@@ -161,16 +162,20 @@ class _ClosedLoop:
         """States x_{k+1} (n, 3, axes) from X_0 (4, axes) and inputs w, z (n, axes)."""
         n, axes = w.shape
         m = self.BLOCK
-        out = np.empty((n, 3, axes))
-        u = np.empty((n, 2, axes))
-        u[:, 0], u[:, 1] = w, z
-        for k0 in range(0, n, m):
-            b = min(m, n - k0)
-            Xs = self.P[: 4 * b] @ X + self.T[: 4 * b, : 2 * b] @ u[k0:k0 + b].reshape(2 * b, axes)
-            Xs = Xs.reshape(b, 4, axes)
-            out[k0:k0 + b] = Xs[:, :3]
-            X = Xs[-1]
-        return out
+        blocks = -(-n // m)
+        u = np.zeros((blocks * m, 2, axes))  # zero inputs past the end change no earlier state
+        u[:n, 0], u[:n, 1] = w, z
+        # every block's response from rest in one product (the inputs do not depend on the states)
+        forced = self.T @ u.reshape(blocks, 2 * m, axes).transpose(1, 0, 2).reshape(2 * m, blocks * axes)
+        forced = forced.reshape(4 * m, blocks, axes)
+        starts = np.empty((4, blocks, axes))
+        step, last = self.P[-4:], forced[-4:]  # Φ^m, and the forced response at each block's end
+        for b in range(blocks):  # one 4 x 4 product per block of m samples
+            starts[:, b] = X
+            X = step @ X + last[:, b]
+        states = (self.P @ starts.reshape(4, blocks * axes)).reshape(4 * m, blocks, axes) + forced
+        out = states.reshape(m, 4, blocks, axes).transpose(2, 0, 1, 3).reshape(blocks * m, 4, axes)
+        return out[:n, :3]
 
 
 @functools.lru_cache(maxsize=16)
