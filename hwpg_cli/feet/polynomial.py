@@ -18,6 +18,7 @@ Within a single support of duration Tss, local time t = (k+1)·T:
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -45,8 +46,9 @@ def quintic_blend(s: np.ndarray) -> np.ndarray:
     return s * s * s * (10.0 + s * (-15.0 + 6.0 * s))
 
 
+@functools.lru_cache(maxsize=64)  # a walk's steps share a few single-support times: one profile each
 def swing_profile(tss: float, n: int, period: float, height: float, omega_deg: float):
-    """The normalised swing of one single support.
+    """The normalised swing of one single support (read-only arrays: they are shared between calls).
 
     Returns:
         (blend_xy, blend_yaw, z, pitch) over the n samples: horizontal and yaw
@@ -62,6 +64,8 @@ def swing_profile(tss: float, n: int, period: float, height: float, omega_deg: f
     z = 16.0 * height * u * u * (1.0 - u) ** 2
     w = math.radians(omega_deg)
     pitch = np.zeros(n) if w == 0.0 else pitch_profile(t, tss, w, turn_time(tss))
+    for a in (bxy, byaw, z, pitch):
+        a.flags.writeable = False
     return bxy, byaw, z, pitch
 
 

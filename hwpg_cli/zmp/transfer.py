@@ -49,12 +49,12 @@ parameter(COMMAND, Arg("smoothing", str, choices=(SUPPORT, JRL)), default=(SUPPO
                "(default: the robot file's model.zmp_smoothing, support; jrl-walkgen on hrp2-lipm)")
 
 
-def sole_margin(pose, sole, p: np.ndarray) -> float:
-    """Distance [m] of the point ``p`` inside the edge of the sole rectangle at ``pose`` (< 0 outside)."""
+def sole_margin(pose, sole, p: np.ndarray) -> np.ndarray:
+    """Distance [m] of each point ``p`` (…, 2) inside the edge of the sole rectangle at ``pose`` (< 0 outside)."""
     c, s = np.cos(pose.yaw), np.sin(pose.yaw)
-    dx, dy = p[0] - pose.x, p[1] - pose.y
+    dx, dy = p[..., 0] - pose.x, p[..., 1] - pose.y
     x, y = c * dx + s * dy, -s * dx + c * dy
-    return float(min(x - sole.xmin, sole.xmax - x, y - sole.ymin, sole.ymax - y))
+    return np.minimum(np.minimum(x - sole.xmin, sole.xmax - x), np.minimum(y - sole.ymin, sole.ymax - y))
 
 
 def blend(u: np.ndarray) -> np.ndarray:
@@ -71,13 +71,14 @@ def spread(z0: np.ndarray, z1: np.ndarray, old, new, sole, margin: float, n_ds: 
     after; None: both feet are down there, no constraint). ``a = 1`` always fits: the
     samples just outside the double support are then exactly ``z0`` and ``z1``.
     """
-    d = z1 - z0
-    for a in range(a_max, 1, -1):
-        s = float(blend(np.array([(a - 1) / (n_ds + 2 * a - 1)]))[0])  # the largest step taken outside
-        if (old is None or sole_margin(old, sole, z0 + s * d) >= margin) and (
-                new is None or sole_margin(new, sole, z1 - s * d) >= margin):
-            return a
-    return 1
+    a = np.arange(a_max, 1, -1)  # every candidate at once, the largest first
+    s = blend((a - 1) / (n_ds + 2 * a - 1))[:, None]  # the largest step taken outside, per candidate
+    fits = np.ones(a.shape, bool)
+    if old is not None:
+        fits &= sole_margin(old, sole, z0 + s * (z1 - z0)) >= margin
+    if new is not None:
+        fits &= sole_margin(new, sole, z1 - s * (z1 - z0)) >= margin
+    return int(a[np.argmax(fits)]) if fits.any() else 1
 
 
 def join_transfers(z0: np.ndarray, total: int, moves: list[tuple[int, int, np.ndarray]]) -> np.ndarray:
