@@ -32,6 +32,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+import hwpg_cli.cli.main  # noqa: E402,F401  (first: one BLAS thread, as in every hwpg process, before numpy loads)
 from hwpg_cli.io.atomic import atomic_output  # noqa: E402
 from hwpg_cli.io.plan_file import plan_contents, write_plan  # noqa: E402
 from hwpg_cli.language.parser import parse_text  # noqa: E402
