@@ -21,7 +21,7 @@ from hwpg_cli.steps.footsteps import StepPlan
 from hwpg_cli.steps.timeline import Timeline
 from hwpg_cli.zmp.base import ZmpReference, register_zmp_reference
 from hwpg_cli.zmp.smoothing import ChunkSmoother
-from hwpg_cli.zmp.transfer import COMMAND, JRL, MARGIN, SPREAD, join_transfers, spread, zmp_smoothing
+from hwpg_cli.zmp.transfer import COMMAND, JRL, MARGIN, SPREAD, Poses, join_transfers, spreads, zmp_smoothing
 
 
 def cubic_blend(s: np.ndarray) -> np.ndarray:
@@ -112,28 +112,32 @@ class KajitaZmpReference:
         return ZmpReference(xy=sm.out, yaw=yaw)
 
     def transfers(self, plan: StepPlan, timeline: Timeline) -> np.ndarray:
-        """(N, 2) the ``support`` reference: the support points joined by transfers (:func:`spread`) [m]."""
-        z0 = start = np.array([plan.zmp_start.x, plan.zmp_start.y])
-        a_max = int(round(self.spread / timeline.period))
-        old, room = None, timeline.start
-        moves = []
-        for st, ph in zip(plan.steps, timeline.swings):
-            z1 = np.array([st.zmp_support.x, st.zmp_support.y])
-            a = self.reach(z0, z1, old, st.support, ph.n_ds, min(a_max, room, ph.n_ss // 2))
-            moves.append((ph.ds - a, ph.n_ds + 2 * a, z1 - z0))
-            z0, old, room = z1, st.support, ph.n_ss // 2
+        """(N, 2) the ``support`` reference: the support points joined by transfers (:func:`spreads`) [m]."""
+        start = np.array([plan.zmp_start.x, plan.zmp_start.y])
         last = plan.steps[-1]
         mid = 0.5 * np.array([last.zmp_support.x + last.zmp_target.x, last.zmp_support.y + last.zmp_target.y])
+        points = np.array([start] + [(st.zmp_support.x, st.zmp_support.y) for st in plan.steps] + [mid])
+        a_max = int(round(self.spread / timeline.period))
+        supports = [st.support for st in plan.steps]
+        n_ss = [ph.n_ss for ph in timeline.swings]
+        # transfer i: points[i] -> points[i + 1]; the last one, to the feet's midpoint, ends standing
         n_move = timeline.end_hold - timeline.end_move
-        a = self.reach(z0, mid, old, None, n_move, min(a_max, room, timeline.total - timeline.end_hold))
-        moves.append((timeline.end_move - a, n_move + 2 * a, mid - z0))
+        n_ds = np.array([ph.n_ds for ph in timeline.swings] + [n_move])
+        room = np.minimum(a_max, [timeline.start] + [n // 2 for n in n_ss])  # before each transfer
+        after = np.array([n // 2 for n in n_ss] + [timeline.total - timeline.end_hold])  # after it
+        reach = self.reach(points[:-1], points[1:], Poses.of([None] + supports), Poses.of(supports + [None]),
+                           n_ds, np.minimum(room, after))
+        first = [ph.ds for ph in timeline.swings] + [timeline.end_move]
+        moves = [(k0 - a, n + 2 * a, d) for k0, n, a, d in zip(first, n_ds.tolist(), reach.tolist(),
+                                                                np.diff(points, axis=0))]
         return join_transfers(start, timeline.total, moves)
 
-    def reach(self, z0: np.ndarray, z1: np.ndarray, old, new, n_ds: int, a_max: int) -> int:
-        """Samples the transfer from ``z0`` to ``z1`` [m] reaches into each single support (:func:`spread`)."""
+    def reach(self, z0: np.ndarray, z1: np.ndarray, old: Poses, new: Poses, n_ds: np.ndarray,
+              a_max: np.ndarray) -> np.ndarray:
+        """Samples each transfer from ``z0`` to ``z1`` [m] reaches into each single support (:func:`spreads`)."""
         if self.sole is None:
-            return 1
-        return spread(z0, z1, old, new, self.sole, self.margin, n_ds, a_max)
+            return np.ones(len(n_ds), int)
+        return spreads(z0, z1, old, new, self.sole, self.margin, n_ds, a_max)
 
 
 for _name in ("singlesupporttime", "doublesupporttime", COMMAND, MARGIN):

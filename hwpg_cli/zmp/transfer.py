@@ -3,7 +3,7 @@
 ``support`` (the default): the reference joins the support points by smooth
 steps ``10u³ − 15u⁴ + 6u⁵`` (:func:`blend`: zero velocity and acceleration at
 both ends), each spanning its double support and ``a`` samples on either side
-(:func:`spread`). Inside the double support it lies on the segment between two
+(:func:`spreads`). Inside the double support it lies on the segment between two
 points of the two soles, hence in their convex hull; the ``a`` samples it
 reaches into a single support stay ``:zmptransfermargin`` inside the stance
 sole, and ``a`` is the largest (up to :data:`SPREAD`, the reach of jrl-walkgen's
@@ -26,6 +26,10 @@ point-mass ``hrp2-lipm``, which exists to reproduce jrl-walkgen's dumps, says
 """
 
 from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -50,7 +54,8 @@ parameter(COMMAND, Arg("smoothing", str, choices=(SUPPORT, JRL)), default=(SUPPO
 
 
 def sole_margin(pose, sole, p: np.ndarray) -> np.ndarray:
-    """Distance [m] of each point ``p`` (…, 2) inside the edge of the sole rectangle at ``pose`` (< 0 outside)."""
+    """Distance [m] of each point ``p`` (…, 2) inside the edge of the sole rectangle at ``pose`` (< 0 outside);
+    ``pose``'s x, y [m] and yaw [rad] may be arrays that broadcast against ``p[..., 0]``."""
     c, s = np.cos(pose.yaw), np.sin(pose.yaw)
     dx, dy = p[..., 0] - pose.x, p[..., 1] - pose.y
     x, y = c * dx + s * dy, -s * dx + c * dy
@@ -63,22 +68,40 @@ def blend(u: np.ndarray) -> np.ndarray:
     return u**3 * (10.0 + u * (-15.0 + 6.0 * u))
 
 
-def spread(z0: np.ndarray, z1: np.ndarray, old, new, sole, margin: float, n_ds: int, a_max: int) -> int:
-    """How many samples ``a`` the transfer may reach into each neighbouring single support.
+@dataclass(frozen=True)
+class Poses:
+    """Sole poses of several transfers, x, y [m] and yaw [rad] as (k, 1) arrays; ``down`` (k, 1): a
+    sole is given (False: both feet are down there, no constraint)."""
 
-    The transfer spans the double support and ``a`` samples on each side; its samples in a
-    single support must stay ``margin`` [m] inside the stance sole (``old`` before, ``new``
-    after; None: both feet are down there, no constraint). ``a = 1`` always fits: the
-    samples just outside the double support are then exactly ``z0`` and ``z1``.
+    x: np.ndarray
+    y: np.ndarray
+    yaw: np.ndarray
+    down: np.ndarray
+
+    @classmethod
+    def of(cls, poses: Sequence[Any]) -> Poses:
+        rows = np.array([(0.0, 0.0, 0.0) if p is None else (p.x, p.y, p.yaw) for p in poses]).reshape(-1, 3)
+        down = np.array([p is not None for p in poses], bool)[:, None]
+        return cls(rows[:, :1], rows[:, 1:2], rows[:, 2:], down)
+
+
+def spreads(z0: np.ndarray, z1: np.ndarray, old: Poses, new: Poses, sole, margin: float, n_ds: np.ndarray,
+            a_max: np.ndarray) -> np.ndarray:
+    """How many samples ``a`` each of k transfers may reach into each neighbouring single support.
+
+    Transfer i goes from ``z0[i]`` to ``z1[i]`` [m] (k, 2) over its double support of ``n_ds[i]``
+    samples and ``a`` samples on each side, ``a <= a_max[i]``; its samples in a single support must
+    stay ``margin`` [m] inside the stance sole (``old`` before, ``new`` after). The largest ``a``
+    that fits, else 1: ``a = 1`` always fits (the samples just outside the double support are then
+    exactly ``z0`` and ``z1``). All transfers and candidates at once.
     """
-    a = np.arange(a_max, 1, -1)  # every candidate at once, the largest first
-    s = blend((a - 1) / (n_ds + 2 * a - 1))[:, None]  # the largest step taken outside, per candidate
-    fits = np.ones(a.shape, bool)
-    if old is not None:
-        fits &= sole_margin(old, sole, z0 + s * (z1 - z0)) >= margin
-    if new is not None:
-        fits &= sole_margin(new, sole, z1 - s * (z1 - z0)) >= margin
-    return int(a[np.argmax(fits)]) if fits.any() else 1
+    a = np.arange(max(int(np.max(a_max, initial=1)), 1), 1, -1)[None, :]  # candidates, the largest first
+    s = blend((a - 1) / (n_ds[:, None] + 2 * a - 1))[..., None]  # the largest step taken outside
+    d = (z1 - z0)[:, None, :]
+    fits = (a <= a_max[:, None]) & (~old.down | (sole_margin(old, sole, z0[:, None, :] + s * d) >= margin))
+    fits &= ~new.down | (sole_margin(new, sole, z1[:, None, :] - s * d) >= margin)
+    first = np.argmax(fits, axis=1)
+    return np.where(fits.any(axis=1), a[0, first] if a.size else 1, 1)
 
 
 def join_transfers(z0: np.ndarray, total: int, moves: list[tuple[int, int, np.ndarray]]) -> np.ndarray:
