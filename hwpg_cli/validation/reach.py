@@ -22,19 +22,13 @@ NAME, TITLE = "leg_reach", "CoM height within the legs' reach"
 
 def _leg_points(ctx: CheckContext, robot, kin, side: str) -> tuple[np.ndarray, np.ndarray, float, float]:
     """(N, 3) hip and ankle centres [m], the longest and shortest reachable distance [m]."""
-    from hwpg_cli.posture.leg_ik import LegGeometry, LegStructureError
-
     foot = ctx.foot(side)
     P, R = kin.parent_position[side], kin.parent_rotation[side]
     leg = robot.legs[side]
-    try:
-        g = LegGeometry.from_model(robot.model, leg.joint_names, leg.sole_frame_name)
-    except LegStructureError:
-        g = None
+    g = _leg_geometry(robot.model, tuple(leg.joint_names), leg.sole_frame_name)
     if g is not None:
-        hip = P + R @ g.hip_center
-        ankle_rot = foot.rotation @ g.sole_rot.T
-        ankle = foot.position - ankle_rot @ g.sole_offset
+        hip = P + _times(R, g.hip_center)
+        ankle = foot.position - _times(foot.rotation, g.sole_rot.T @ g.sole_offset)
         return hip, ankle, g.thigh + g.shank, abs(g.thigh - g.shank)
     model = robot.model
     origins, M = [], None
@@ -47,6 +41,33 @@ def _leg_points(ctx: CheckContext, robot, kin, side: str) -> tuple[np.ndarray, n
     last_rot = foot.rotation @ sole_in_last.rotation.T
     ankle = foot.position - last_rot @ sole_in_last.translation
     return hip, ankle, length, 0.0
+
+
+def _times(R: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """(N, 3, 3) · (3,) → (N, 3), column by column (a batched matmul of 3×3 matrices is slower)."""
+    out = R[:, :, 0] * x[0]
+    out += R[:, :, 1] * x[1]
+    out += R[:, :, 2] * x[2]
+    return out
+
+
+_GEOMETRY: dict[tuple, tuple] = {}
+
+
+def _leg_geometry(model, joint_names: tuple[str, ...], sole_frame: str):
+    """The leg's :class:`~hwpg_cli.posture.leg_ik.LegGeometry`, None if the leg has not that
+    structure; once per model (inspecting the model costs 2 ms a leg)."""
+    from hwpg_cli.posture.leg_ik import LegGeometry, LegStructureError
+
+    key = (id(model), joint_names, sole_frame)
+    hit = _GEOMETRY.get(key)
+    if hit is None or hit[0] is not model:
+        try:
+            g = LegGeometry.from_model(model, joint_names, sole_frame)
+        except LegStructureError:
+            g = None
+        hit = _GEOMETRY[key] = (model, g)
+    return hit[1]
 
 
 @register_check(NAME, TITLE, needs_model=True)

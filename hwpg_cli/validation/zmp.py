@@ -77,10 +77,14 @@ def _hull(points: np.ndarray) -> np.ndarray:
     edges as :func:`convex_hull`'s, which rounds the points alike)."""
     if points.shape[0] == 4:
         pts = np.round(points, HULL_DECIMALS)
-        E = np.roll(pts, -1, axis=0) - pts
-        if (E[:, 0] * np.roll(E[:, 1], -1) - E[:, 1] * np.roll(E[:, 0], -1) > HULL_TOLERANCE).all():
+        E = pts[_NEXT] - pts
+        F = E[_NEXT]
+        if (E[:, 0] * F[:, 1] - E[:, 1] * F[:, 0] > HULL_TOLERANCE).all():
             return pts
     return convex_hull(points)
+
+
+_NEXT = np.array([1, 2, 3, 0])  # the next corner of a quadrilateral (np.roll by −1, without its cost)
 
 
 def samples_after_liftoff(ctx: CheckContext, lag: int = LIFTOFF_LAG_SAMPLES) -> np.ndarray:
