@@ -215,3 +215,22 @@ def test_no_second_hull_or_quaternion_formula_outside_the_geometry_module():
     found = [f"{p.relative_to(root)}:{i}" for p in root.rglob("*.py") if p.parent.name != "geometry"
              for i, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1) if marks.search(line)]
     assert found == []
+
+
+def test_samples_last_fast_paths_equal_scipys_to_rounding():
+    from scipy.spatial.transform import Rotation
+
+    from hwpg_cli.geometry.rotations import matrix_last_to_quat, yaw_pitch_to_matrix_last
+
+    yaw, pitch = RNG.uniform(-7, 7, 500), RNG.uniform(-1.6, 1.6, 500)
+    yaw[:3], pitch[:3] = (0.0, math.pi, -math.pi / 2), (0.0, math.pi / 2, -math.pi)  # exact axes too
+    got = yaw_pitch_to_matrix_last(yaw, pitch)
+    assert got.shape == (3, 3, 500)
+    ref = Rotation.from_euler("ZY", np.column_stack((yaw, pitch))).as_matrix()  # intrinsic z then y: Rz·Ry
+    assert np.abs(np.moveaxis(got, -1, 0) - ref).max() < 4e-16
+    z = yaw_pitch_to_matrix_last(yaw)
+    assert np.abs(np.moveaxis(z, -1, 0) - Rotation.from_euler("z", yaw[:, None]).as_matrix()).max() < 4e-16
+    assert np.array_equal(z[2], [[0.0] * 500, [0.0] * 500, [1.0] * 500])  # the z axis stays exact
+    assert np.array_equal(matrix_last_to_quat(got), matrix_to_quat(np.moveaxis(got, -1, 0)))
+    # one angle: (3, 3) with no sample axis, as the angle's shape
+    assert np.allclose(yaw_pitch_to_matrix_last(0.3, 0.2), pin.rpy.rpyToMatrix(0.0, 0.2, 0.3), atol=1e-15)

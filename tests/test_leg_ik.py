@@ -198,3 +198,29 @@ def test_wrong_structure_raises(talos):
     model.jointPlacements[roll] = pin.SE3(np.eye(3), np.array([0.0, 0.01, 0.0]))
     with pytest.raises(LegStructureError, match="hip .* do not intersect"):
         LegGeometry.from_model(model, leg_joints("left"), "left_sole_link")
+
+
+def test_chunked_solution_is_the_same_as_in_pieces_and_puts_the_sole_there(talos):
+    """Walks longer than a chunk (the solver works CHUNK samples at a time): the same angles as small
+    pieces solved alone, one base broadcast against them all, and the soles where pinocchio puts them."""
+    from hwpg_cli.posture.leg_ik import CHUNK
+
+    model, q_ref = talos
+    geoms = geometries(model)
+    n = 2 * CHUNK + 7
+    base_pos, base_rot, soles = random_targets(model, q_ref, n, seed=4)
+    qs = {}
+    for side, geom in geoms.items():
+        whole = solve_leg_ik(geom, base_pos, base_rot, *soles[side])
+        pieces = [solve_leg_ik(geom, base_pos[k:k + 97], base_rot[k:k + 97], soles[side][0][k:k + 97],
+                               soles[side][1][k:k + 97]) for k in range(0, n, 97)]
+        assert np.array_equal(whole.q, np.concatenate([p.q for p in pieces]))
+        assert np.array_equal(whole.reach, np.concatenate([p.reach for p in pieces]))
+        one_base = solve_leg_ik(geom, base_pos[5], base_rot[5], *soles[side])
+        assert one_base.q.shape == (n, 6)
+        assert np.array_equal(one_base.q[5], whole.q[5])
+        qs[side] = whole.q
+    k = np.arange(0, n, 41)
+    configs = full_configurations(q_ref, base_pos[k], base_rot[k], geoms, {s: q[k] for s, q in qs.items()})
+    ep, er = sole_errors(model, configs, geoms, {s: (p[k], r[k]) for s, (p, r) in soles.items()})
+    assert ep < 1e-8 and er < 1e-8

@@ -5,6 +5,10 @@ function takes a stack of any leading shape (…, 4), (…, 3, 3) or (…, 3) an
 leading shape. scipy.spatial is imported on the first call only: ``--help`` and most readers never
 rotate anything, but every plan and replay does, and pays 0.12-0.37 s of CPU once per process for
 it (scipy.spatial's ``__init__`` also imports scipy.sparse and the k-d tree; measured at load 1-2).
+
+The ``*_last`` functions are batched fast paths for hot loops over samples: rotations written
+out in closed form, samples last ((3, 3, N), the layout of :mod:`hwpg_cli.dynamics.batched`),
+equal to scipy's to rounding (a test); through scipy a yaw costs 0.5 µs a sample.
 """
 
 from __future__ import annotations
@@ -115,3 +119,24 @@ def yaw_to_quat(yaw: npt.ArrayLike) -> np.ndarray:
 def rotate(quat: npt.ArrayLike, vectors: npt.ArrayLike) -> np.ndarray:
     """(…, 3) ``vectors`` rotated by the quaternions x, y, z, w ``quat`` (…, 4), broadcast together."""
     return np.einsum("...ij,...j->...i", quat_to_matrix(quat), np.asarray(vectors, dtype=float))
+
+
+def yaw_pitch_to_matrix_last(yaw: npt.ArrayLike, pitch: npt.ArrayLike | None = None) -> np.ndarray:
+    """(3, 3, N) rotations Rz(yaw)·Ry(pitch) of (N,) angles [rad] (pitch None: 0), samples last."""
+    yaw = np.asarray(yaw, dtype=float)
+    cy, sy = np.cos(yaw), np.sin(yaw)
+    out = np.zeros((3, 3) + yaw.shape)
+    if pitch is None:
+        out[0, 0], out[0, 1], out[1, 0], out[1, 1], out[2, 2] = cy, -sy, sy, cy, 1.0
+        return out
+    pitch = np.asarray(pitch, dtype=float)
+    cp, sp = np.cos(pitch), np.sin(pitch)
+    out[0, 0], out[0, 1], out[0, 2] = cy * cp, -sy, cy * sp
+    out[1, 0], out[1, 1], out[1, 2] = sy * cp, cy, sy * sp
+    out[2, 0], out[2, 2] = -sp, cp
+    return out
+
+
+def matrix_last_to_quat(matrix: np.ndarray) -> np.ndarray:
+    """(N, 4) quaternions of (3, 3, N) rotations, samples last (as :func:`matrix_to_quat`)."""
+    return matrix_to_quat(np.moveaxis(matrix, -1, 0))

@@ -16,7 +16,13 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from hwpg_cli.dynamics.batched import chunks, rotate_back, rotate_fixed, times_fixed
+
 _AXES = {"X": np.array([1.0, 0.0, 0.0]), "Y": np.array([0.0, 1.0, 0.0]), "Z": np.array([0.0, 0.0, 1.0])}
+
+
+#: samples solved at once: the temporaries stay small and in cache (a 60 s walk in one piece costs 1.6x)
+CHUNK = 2048
 
 
 class LegStructureError(ValueError):
@@ -189,35 +195,97 @@ def solve_leg_ik(
     close), the leg points at the target, the sole orientation stays exact and
     ``reachable`` is False.
     """
-    base_pos, sole_pos = np.atleast_2d(base_pos), np.atleast_2d(sole_pos)
-    base_rot, sole_rot = np.reshape(base_rot, (-1, 3, 3)), np.reshape(sole_rot, (-1, 3, 3))
+    def vectors(x: np.ndarray) -> np.ndarray:
+        return np.ascontiguousarray(np.atleast_2d(x).T)
+
+    def rotations(x: np.ndarray) -> np.ndarray:
+        return np.ascontiguousarray(np.moveaxis(np.reshape(x, (-1, 3, 3)), 0, -1))
+
+    return solve_leg_ik_last(geom, vectors(base_pos), rotations(base_rot), vectors(sole_pos), rotations(sole_rot))
+
+
+def solve_leg_ik_last(
+    geom: LegGeometry,
+    base_pos: np.ndarray,
+    base_rot: np.ndarray,
+    sole_pos: np.ndarray,
+    sole_rot: np.ndarray,
+) -> LegIKResult:
+    """:func:`solve_leg_ik` with the poses samples last: (3, N) [m] and (3, 3, N) (N may be 1 for one
+    pose), the layout of :mod:`hwpg_cli.dynamics.batched`: every product written out on rows of N
+    samples, several times cheaper than numpy's batched 3 x 3 products."""
+    n = max(base_pos.shape[-1], sole_pos.shape[-1])
+    theta, dist = np.empty((6, n)), np.empty(n)
+    for sl in chunks(n, CHUNK):
+        poses = (x if x.shape[-1] == 1 else x[..., sl] for x in (base_pos, base_rot, sole_pos, sole_rot))
+        theta[:, sl], dist[sl] = _solve_chunk(geom, *poses)
     l1, l2 = geom.thigh, geom.shank
-    hip_rot = base_rot @ geom.leg_rot
-    hip_pos = base_pos + base_rot @ geom.hip_center
-    ankle_rot = sole_rot @ geom.sole_rot.T
-    ankle_pos = sole_pos - ankle_rot @ geom.sole_offset
-    # Hip centre seen from the ankle frame: gives ankle roll, knee and ankle pitch directly.
-    r = np.einsum("nji,nj->ni", ankle_rot, hip_pos - ankle_pos)
-    c2 = np.einsum("ni,ni->n", r, r)
-    dist = np.sqrt(c2)
-    # sin/cos of the knee from the triangle; the product form stays accurate near straight.
-    s_knee = np.sqrt(np.clip(((l1 + l2) ** 2 - c2) * (c2 - (l1 - l2) ** 2), 0.0, None))
-    knee = np.arctan2(s_knee, c2 - l1 * l1 - l2 * l2)
-    ankle_roll = np.arctan2(r[:, 1], r[:, 2])
-    ankle_pitch = np.arctan2(-r[:, 0], np.hypot(r[:, 1], r[:, 2])) - np.arctan2(
-        l1 * np.sin(knee), l1 * np.cos(knee) + l2
-    )
-    # Remaining hip rotation Rz(yaw) Rx(roll) Ry(pitch), in the hip frame.
-    m = np.swapaxes(hip_rot, 1, 2) @ ankle_rot @ _rot_x(-ankle_roll) @ _rot_y(-(knee + ankle_pitch))
-    s = np.where(m[:, 1, 1] >= 0.0, 1.0, -1.0)  # yaw closest to 0
-    yaw = np.arctan2(-s * m[:, 0, 1], s * m[:, 1, 1])
-    cy, sy = np.cos(yaw), np.sin(yaw)
-    roll = np.arctan2(m[:, 2, 1], cy * m[:, 1, 1] - sy * m[:, 0, 1])
-    pitch = np.arctan2(cy * m[:, 0, 2] + sy * m[:, 1, 2], cy * m[:, 0, 0] + sy * m[:, 1, 0])
-    theta = np.stack([yaw, roll, pitch, knee, ankle_pitch, ankle_roll], axis=1)
     eps = 1e-12
     reachable = (dist <= (l1 + l2) * (1 + eps)) & (dist >= abs(l1 - l2) * (1 - eps))
-    return LegIKResult(q=theta * geom.signs, reach=dist / (l1 + l2), reachable=reachable)
+    theta *= geom.signs[:, None]
+    return LegIKResult(q=theta.T, reach=dist / (l1 + l2), reachable=reachable)
+
+
+def _solve_chunk(geom: LegGeometry, base_pos: np.ndarray, base_rot: np.ndarray, sole_pos: np.ndarray,
+                 sole_rot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The canonical angles (6, n) [rad] and the hip-ankle distances (n,) [m] of one chunk."""
+    l1, l2 = geom.thigh, geom.shank
+    hip_rot = times_fixed(base_rot, geom.leg_rot)
+    hip_pos = base_pos + rotate_fixed(base_rot, geom.hip_center)
+    ankle_rot = times_fixed(sole_rot, geom.sole_rot.T)
+    ankle_pos = sole_pos - rotate_fixed(ankle_rot, geom.sole_offset)
+    # Hip centre seen from the ankle frame: gives ankle roll, knee and ankle pitch directly.
+    r = rotate_back(ankle_rot, hip_pos - ankle_pos)
+    c2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2]
+    # sin/cos of the knee from the triangle; the product form stays accurate near straight.
+    # s_knee = 2 l1 l2 sin(knee), c2 - l1² - l2² = 2 l1 l2 cos(knee).
+    s_knee = np.sqrt(np.clip(((l1 + l2) ** 2 - c2) * (c2 - (l1 - l2) ** 2), 0.0, None))
+    knee = np.arctan2(s_knee, c2 - l1 * l1 - l2 * l2)
+    ankle_roll = np.arctan2(r[1], r[2])
+    h = np.hypot(r[1], r[2])
+    # atan2(l1 sin(knee), l1 cos(knee) + l2), both scaled by 2 l2 > 0
+    ankle_pitch = np.arctan2(-r[0], h) - np.arctan2(s_knee, c2 - l1 * l1 + l2 * l2)
+    roll_cs = _unit(r[2], r[1], h)  # cos, sin of ankle_roll without the trigonometry
+    yaw, roll, pitch = _hip_angles(hip_rot, ankle_rot, roll_cs, knee + ankle_pitch)
+    return np.stack([yaw, roll, pitch, knee, ankle_pitch, ankle_roll]), np.sqrt(c2)
+
+
+def _hip_angles(hip_rot: np.ndarray, ankle_rot: np.ndarray, roll_cs: tuple[np.ndarray, np.ndarray],
+                ankle_pitch: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Hip yaw, roll, pitch [rad] of the remaining hip rotation m = Rz(yaw)·Rx(roll)·Ry(pitch) =
+    hip_rotᵀ·ankle_rot·Rx(-ankle_roll)·Ry(-ankle_pitch) (samples last; ``roll_cs`` the cosine and sine of
+    the ankle roll, ``ankle_pitch`` [rad] the sum of the knee and the ankle pitch); m written out, only
+    the seven entries the angles need."""
+    p = [[_dot(hip_rot[:, i], ankle_rot[:, j]) for j in range(3)] for i in range(2)]
+    p2 = [_dot(hip_rot[:, 2], ankle_rot[:, j]) for j in (1, 2)]
+    ca, sa = roll_cs
+    cb, sb = np.cos(ankle_pitch), np.sin(ankle_pitch)
+    # m = p·Rx(-a): column 1 = ca p1 - sa p2, column 2 = sa p1 + ca p2; then ·Ry(-b) turns columns 0 and 2
+    m1 = [ca * p[i][1] - sa * p[i][2] for i in range(2)]
+    m21 = ca * p2[0] - sa * p2[1]
+    q2 = [sa * p[i][1] + ca * p[i][2] for i in range(2)]
+    m0 = [cb * p[i][0] + sb * q2[i] for i in range(2)]
+    m2 = [cb * q2[i] - sb * p[i][0] for i in range(2)]
+    s = np.where(m1[1] >= 0.0, 1.0, -1.0)  # yaw closest to 0
+    x, y = s * m1[1], -s * m1[0]
+    yaw = np.arctan2(y, x)
+    cy, sy = _unit(x, y, np.hypot(x, y))
+    roll = np.arctan2(m21, cy * m1[1] - sy * m1[0])
+    pitch = np.arctan2(cy * m2[0] + sy * m2[1], cy * m0[0] + sy * m0[1])
+    return yaw, roll, pitch
+
+
+def _unit(x: np.ndarray, y: np.ndarray, norm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """cos, sin of atan2(y, x) given ``norm`` = hypot(x, y): (1, 0) where both are 0, as atan2 gives 0."""
+    zero = norm == 0.0
+    if zero.any():
+        x, y, norm = np.where(zero, 1.0, x), np.where(zero, 0.0, y), np.where(zero, 1.0, norm)
+    return x / norm, y / norm
+
+
+def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise dot product of two (3, N) arrays."""
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
 def leg_chain_q_indices(model: pin.Model, joint_names: Sequence[str]) -> np.ndarray:
@@ -236,13 +304,3 @@ def _lines_meet(points: list[np.ndarray], dirs: list[np.ndarray], tol: float, wh
     if miss > tol:
         raise LegStructureError(f"the {what} do not intersect (miss by {miss:.3g} m)")
     return x
-
-
-def _rot_x(a: np.ndarray) -> np.ndarray:
-    c, s, o, z = np.cos(a), np.sin(a), np.ones_like(a), np.zeros_like(a)
-    return np.stack([o, z, z, z, c, -s, z, s, c], axis=-1).reshape(-1, 3, 3)
-
-
-def _rot_y(a: np.ndarray) -> np.ndarray:
-    c, s, o, z = np.cos(a), np.sin(a), np.ones_like(a), np.zeros_like(a)
-    return np.stack([c, z, s, z, o, z, -s, z, c], axis=-1).reshape(-1, 3, 3)

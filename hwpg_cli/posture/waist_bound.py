@@ -13,13 +13,14 @@ from __future__ import annotations
 import numpy as np
 
 from hwpg_cli.core.context import StageContext, is_multibody
+from hwpg_cli.dynamics.batched import rotate_fixed, times_fixed
 from hwpg_cli.errors import JointLimitExceeded, OutOfReach
 from hwpg_cli.feet.base import FeetTrajectories
 from hwpg_cli.feet.pitch_limits import OmegaSetting, PitchLimitError, ankle_pitches, omega_refusal
-from hwpg_cli.geometry.rotations import matrix_to_quat, quat_to_matrix, yaw_to_matrix
+from hwpg_cli.geometry.rotations import matrix_last_to_quat, quat_to_matrix, yaw_pitch_to_matrix_last
 from hwpg_cli.posture.arm_swing import arm_swing_angles
 from hwpg_cli.posture.base import Posture, register_posture_realizer
-from hwpg_cli.posture.leg_ik import LegGeometry, LegStructureError, solve_leg_ik
+from hwpg_cli.posture.leg_ik import LegGeometry, LegStructureError, solve_leg_ik_last
 from hwpg_cli.posture.newton_ik import LegChain, solve_leg_ik_along, why_unreachable
 from hwpg_cli.robot.multibody import MultibodyRobot
 from hwpg_cli.robot.robot_file import SIDES
@@ -73,46 +74,47 @@ class WaistBoundRealization:
         return cls(robot, ctx.params.arm_gain, ctx.com_reference, omega)
 
     def base_poses(self, com: np.ndarray, com_yaw: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        Rz = yaw_to_matrix(com_yaw)
-        pos = com + Rz @ self.offset
-        return pos, Rz @ self.R_base_ref
+        """The waist's (n, 3) positions [m] and (n, 3, 3) rotations for the CoM (n, 3) [m] and its yaw (n,) [rad]."""
+        pos, rot = self._base_last(com, yaw_pitch_to_matrix_last(com_yaw))
+        return pos.T, np.moveaxis(rot, -1, 0)
+
+    def _base_last(self, com: np.ndarray, Rz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`base_poses` samples last, (3, n) and (3, 3, n), from the CoM's yaw rotations ``Rz`` (3, 3, n)."""
+        return com.T + rotate_fixed(Rz, self.offset), times_fixed(Rz, self.R_base_ref)
 
     def realize(self, com: np.ndarray, com_yaw: np.ndarray, feet: FeetTrajectories, time: np.ndarray) -> Posture:
-        return self.realize_at(*self.base_poses(com, com_yaw), com_yaw, feet, time)
+        Rz = yaw_pitch_to_matrix_last(com_yaw)
+        return self._realize_last(*self._base_last(com, Rz), Rz, feet, time)
 
     def realize_at(self, base_pos: np.ndarray, base_rot: np.ndarray, com_yaw: np.ndarray, feet: FeetTrajectories,
                    time: np.ndarray) -> Posture:
         """The posture with the waist at (n, 3) ``base_pos`` [m] and (n, 3, 3) ``base_rot``, ``com_yaw`` [rad]
         the walking direction (the arm swing's frame)."""
-        n = base_pos.shape[0]
+        return self._realize_last(np.ascontiguousarray(base_pos.T), np.ascontiguousarray(np.moveaxis(base_rot, 0, -1)),
+                                  yaw_pitch_to_matrix_last(com_yaw), feet, time)
+
+    def _realize_last(self, base_pos: np.ndarray, base_rot: np.ndarray, Rz: np.ndarray, feet: FeetTrajectories,
+                      time: np.ndarray) -> Posture:
+        """:meth:`realize_at` with the poses samples last: (3, n) [m], (3, 3, n), and ``Rz`` (3, 3, n) the
+        walking direction's yaw."""
+        n = base_pos.shape[1]
         q = np.repeat(self.q_ref[None, :], n, axis=0)
-        q[:, :3] = base_pos
-        q[:, 3:7] = matrix_to_quat(base_rot)
+        q[:, :3] = base_pos.T
+        q[:, 3:7] = matrix_last_to_quat(base_rot)
         reach = np.empty((n, 2))
+        soles = {}
         for i, side in enumerate(SIDES):
             ft = feet.side(side)
-            pos = ft.position[:n]
-            rot = ft.rotation()[:n]
-            if side in self.chains:
-                res_q, res_reach = self._numeric(side, base_pos, base_rot, pos, rot, time)
-            else:
-                res = solve_leg_ik(self.legs[side], base_pos, base_rot, pos, rot)
-                res_q, res_reach = res.q, res.reach
-                if not res.reachable.all():
-                    k = int(np.argmin(res.reachable))
-                    length = self.legs[side].thigh + self.legs[side].shank
-                    raise OutOfReach(
-                        f"the {side} foot is out of reach at t = {time[k]:.3f} s: hip–ankle distance "
-                        f"{res_reach[k] * length:.5f} m, {res_reach[k] * 100:.2f} % of the leg length {length:.5f} m "
-                        f"({reach_advice(pos, base_pos, k)})", side)
+            soles[side] = pos = np.ascontiguousarray(ft.position[:n].T)
+            rot = yaw_pitch_to_matrix_last(ft.yaw[:n], ft.pitch[:n])
+            res_q, res_reach = self._leg(side, base_pos, base_rot, pos, rot, time)
             q[:, self.robot.legs[side].q_idx] = res_q
             reach[:, i] = res_reach
         if self.arm_gain and self.robot.arm_swing is not None:
             sw = self.robot.arm_swing
-            Rz_t = np.swapaxes(yaw_to_matrix(com_yaw), 1, 2)
             for side in SIDES:
-                rel = feet.side(side).position[:n] - base_pos
-                ahead = np.einsum("nij,nj->ni", Rz_t, rel)[:, 0] - self.foot_ahead0[side]
+                rel = soles[side] - base_pos
+                ahead = Rz[0, 0] * rel[0] + Rz[1, 0] * rel[1] + Rz[2, 0] * rel[2] - self.foot_ahead0[side]
                 q[:, sw.q_idx[side]] += arm_swing_angles(self.arm_gain, ahead, sw.dx_dq[side])
         try:
             self.check_limits(q, time)
@@ -122,6 +124,21 @@ class WaistBoundRealization:
                 raise
             raise refusal from None
         return Posture(q=q, leg_reach=reach)
+
+    def _leg(self, side: str, base_pos: np.ndarray, base_rot: np.ndarray, pos: np.ndarray, rot: np.ndarray,
+             time: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(n, 6) joint angles [rad] and (n,) reach of a leg for poses samples last; reject the plan out of reach."""
+        if side in self.chains:
+            return self._numeric(side, base_pos.T, np.moveaxis(base_rot, -1, 0), pos.T, np.moveaxis(rot, -1, 0), time)
+        res = solve_leg_ik_last(self.legs[side], base_pos, base_rot, pos, rot)
+        if not res.reachable.all():
+            k = int(np.argmin(res.reachable))
+            length = self.legs[side].thigh + self.legs[side].shank
+            raise OutOfReach(
+                f"the {side} foot is out of reach at t = {time[k]:.3f} s: hip–ankle distance "
+                f"{res.reach[k] * length:.5f} m, {res.reach[k] * 100:.2f} % of the leg length {length:.5f} m "
+                f"({reach_advice(pos.T, base_pos.T, k)})", side)
+        return res.q, res.reach
 
     def _omega_refusal(self, joint: str, q: np.ndarray, feet: FeetTrajectories, time: np.ndarray
                        ) -> PitchLimitError | None:
@@ -157,6 +174,10 @@ class WaistBoundRealization:
         model = self.robot.model
         idx = np.array(self.moving_joints())
         lo, hi = model.lowerPositionLimit[idx], model.upperPositionLimit[idx]
+        # the test below on the extremes first (the same verdict: rounding is monotonic), no (n, joints) temporaries
+        q_min, q_max = column_extremes(q)
+        if not ((q_min[idx] < lo - LIMIT_TOLERANCE).any() or (q_max[idx] - hi > LIMIT_TOLERANCE).any()):
+            return
         below = lo - LIMIT_TOLERANCE - q[:, idx]
         above = q[:, idx] - hi - LIMIT_TOLERANCE
         worst = np.maximum(below, above)
@@ -168,6 +189,19 @@ class WaistBoundRealization:
             raise JointLimitExceeded(
                 f"joint {name} exceeds its {which} limit at t = {time[k]:.3f} s: {q[k, idx[j]]:.4f} rad against "
                 f"{limit:.4f} rad (by {worst[k, j]:.4f} rad)", name)
+
+
+def column_extremes(a: np.ndarray, rows: int = 64) -> tuple[np.ndarray, np.ndarray]:
+    """The least and the largest value of each column of (n, m) ``a``, NaN ignored (as comparisons do),
+    reduced over blocks of ``rows`` rows at once: numpy's reduction along the first axis of a narrow array
+    pays ~40 ns a row, 4x the values' cost."""
+    n, m = a.shape
+    k = n - n % rows
+    blocks, rest = a[:k].reshape(-1, rows * m), a[k:]
+    lo = np.fmin.reduce(np.fmin.reduce(blocks, axis=0, initial=np.inf).reshape(rows, m), axis=0)
+    hi = np.fmax.reduce(np.fmax.reduce(blocks, axis=0, initial=-np.inf).reshape(rows, m), axis=0)
+    return (np.fmin(lo, np.fmin.reduce(rest, axis=0, initial=np.inf)),
+            np.fmax(hi, np.fmax.reduce(rest, axis=0, initial=-np.inf)))
 
 
 def _joint_of_q(model, iq: int) -> int:
