@@ -95,6 +95,13 @@ def test_a_joint_the_recursion_does_not_know_is_refused():
         kinematic_tree(model)
 
 
+def test_a_root_placed_off_the_world_origin_is_refused():
+    model = pin.Model()
+    model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.1])), "root")
+    with pytest.raises(UnsupportedJoint, match="root"):
+        kinematic_tree(model)
+
+
 @pytest.mark.parametrize("script", ["talos-listing1.txt", "talos-toe-gait.txt", "talos-step-over-15cm.txt",
                                     "talos-arc.txt"])
 def test_planned_walks_match_pinocchio(script):
@@ -128,3 +135,46 @@ def test_validation_kinematics_match_pinocchio():
             parent = data.oMi[kin.parent_joint[s]]
             np.testing.assert_allclose(kin.parent_position[s][k], parent.translation, atol=1e-12)
             np.testing.assert_allclose(kin.parent_rotation[s][k], parent.rotation, atol=1e-12)
+
+
+def branching_model():
+    """A free flyer with two hips, each with two children of various kinds, and grandchildren:
+    joints of one group with the same parent (summed with add.at), parents not consecutive in
+    their group (gathered), prismatic and unbounded joints, axes off x, y and z, turned placements."""
+    rng = np.random.default_rng(7)
+    model = pin.Model()
+
+    def add(parent, joint, name):
+        turned = pin.SE3(pin.exp3(rng.normal(size=3)), rng.normal(scale=0.2, size=3))
+        placement = turned if parent else pin.SE3.Identity()  # the root at the world origin
+        jid = model.addJoint(parent, joint, placement, name)
+        inertia = pin.Inertia(float(rng.uniform(0.5, 3.0)), rng.normal(scale=0.1, size=3),
+                              np.diag(rng.uniform(0.01, 0.1, size=3)))
+        model.appendBodyToJoint(jid, inertia, pin.SE3.Identity())
+        return jid
+
+    root = add(0, pin.JointModelFreeFlyer(), "root")
+    hips = [add(root, pin.JointModelRY(), "hip_l"), add(root, pin.JointModelRevoluteUnaligned(0.6, 0.0, 0.8), "hip_r")]
+    k11 = add(hips[0], pin.JointModelRX(), "k11")
+    add(hips[0], pin.JointModelPrismaticUnaligned(0.0, 0.6, -0.8), "slide")
+    add(hips[1], pin.JointModelRUBZ(), "wheel")
+    k22 = add(hips[1], pin.JointModelRevoluteUnaligned(-0.48, 0.6, 0.64), "k22")
+    add(k11, pin.JointModelRZ(), "toe_l")
+    add(k22, pin.JointModelRY(), "toe_r")
+    add(k22, pin.JointModelPZ(), "toe_slide")
+    return model
+
+
+def test_groups_of_branching_trees_match_pinocchio():
+    from hwpg_cli.dynamics.local_tree import local_tree
+
+    model = branching_model()
+    groups = local_tree(kinematic_tree(model)).groups
+    assert any(isinstance(g.slot, np.ndarray) and len(set(g.slot)) < len(g.slot) for g in groups)  # add.at
+    assert any(isinstance(g.slot, np.ndarray) and len(set(g.slot)) == len(g.slot) for g in groups)  # gather
+    assert {g.kind for g in groups} == {"free_flyer", "revolute", "prismatic"}
+    q, v, a = random_motion(model, 100, seed=8)
+    zmp, com = multibody_zmp(model, None, q, v, a)
+    ref_zmp, ref_com = pinocchio_zmp(model, q, v, a)
+    np.testing.assert_allclose(zmp, ref_zmp, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(com, ref_com, rtol=0, atol=1e-12)

@@ -82,6 +82,9 @@ def _build(model) -> KinematicTree:
         jm = model.joints[jid]
         kind, axis, unbounded = _kind(jm, jid, model)
         M, inertia = model.jointPlacements[jid], model.inertias[jid]
+        if kind == FREE_FLYER and not M.isIdentity():  # the recursions start from q's base placement
+            raise UnsupportedJoint(f"joint {model.names[jid]!r}: expected a free-flyer root at the world origin "
+                                   "(its placement is not the identity)")
         joints.append(TreeJoint(
             id=jid, parent=int(model.parents[jid]), kind=kind, axis=axis, idx_q=int(jm.idx_q),
             idx_v=int(jm.idx_v), unbounded=unbounded, rotation=np.array(M.rotation),
@@ -118,7 +121,9 @@ def frozen(tree: KinematicTree, q: np.ndarray, v: np.ndarray | None = None, a: n
     A joint whose configuration is the same at every sample, with zero velocity and
     acceleration, holds its body rigidly to the parent's: the two bodies are one
     (composite inertia), and the children hang from the parent through the fixed
-    joint placement. Exact, and it spares the work for arms and head held still.
+    joint placement. Exact, and it spares the work for arms and head held still. The
+    result is cached per tree, still joints and their configuration (a plan's two stages
+    hold the same joints still).
     """
     still_q = np.all(q == q[:1], axis=0) if q.shape[0] else np.ones(q.shape[1], bool)
     nv = max(j.idx_v + (6 if j.kind == FREE_FLYER else 1) for j in tree.joints)
@@ -126,6 +131,21 @@ def frozen(tree: KinematicTree, q: np.ndarray, v: np.ndarray | None = None, a: n
     for x in (v, a):
         if x is not None:
             still_v &= ~np.any(x, axis=0)
+    q0 = q[0] if q.shape[0] else np.zeros(q.shape[1])
+    key = (id(tree), still_q.tobytes(), still_v.tobytes(), q0[still_q].tobytes())
+    hit = _FROZEN.get(key)
+    if hit is None or hit[0] is not tree:
+        if len(_FROZEN) >= 16:
+            _FROZEN.clear()
+        hit = _FROZEN[key] = (tree, _welded(tree, still_q, still_v, q0))
+    return hit[1]
+
+
+_FROZEN: dict[tuple[int, bytes, bytes, bytes], tuple[KinematicTree, KinematicTree]] = {}
+
+
+def _welded(tree: KinematicTree, still_q: np.ndarray, still_v: np.ndarray, q0: np.ndarray) -> KinematicTree:
+    """``tree`` with the joints still in q (at ``q0``) and v welded to their parents."""
     out: dict[int, TreeJoint] = {}
     weld: dict[int, tuple[int, np.ndarray, np.ndarray]] = {}  # welded id → (kept ancestor, R, p in it)
     for j in tree.joints:
@@ -135,7 +155,7 @@ def frozen(tree: KinematicTree, q: np.ndarray, v: np.ndarray | None = None, a: n
             rotation, translation = Ra @ rotation, pa + Ra @ translation
         nq = 2 if j.unbounded else 1
         if j.kind != FREE_FLYER and still_q[j.idx_q:j.idx_q + nq].all() and still_v[j.idx_v]:
-            Rj, pj = _fixed_motion(j, q[0, j.idx_q:j.idx_q + nq])
+            Rj, pj = _fixed_motion(j, q0[j.idx_q:j.idx_q + nq])
             R, p = rotation @ Rj, translation + rotation @ pj
             weld[j.id] = (parent, R, p)
             out[parent] = _merged(out[parent], j, R, p)
