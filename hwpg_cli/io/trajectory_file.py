@@ -9,7 +9,11 @@ from typing import Any
 import numpy as np
 
 from hwpg_cli.errors import TrajectoryFileError
+from hwpg_cli.io.attributes import set_attributes
+from hwpg_cli.io.chunk_store import create_dataset, storage_options
 from hwpg_cli.io.columns import column_names
+
+__all__ = ["Dataset", "open_trajectory", "storage_options", "write_trajectory"]
 
 FORMAT = "hwpg-trajectory"
 FORMAT_VERSION = 1
@@ -29,27 +33,6 @@ REQUIRED = (
 )
 #: datasets a multibody plan has in addition
 REQUIRED_MULTIBODY = ("joints/q", "joints/v", "joints/a", "zmp/multibody")
-
-#: a chunk holds at most this many rows of one column
-CHUNK_ROWS = 32768
-
-
-def storage_options(values: np.ndarray) -> dict[str, Any]:
-    """The h5py storage of a dataset: gzip level 1 with the shuffle filter above 256 values,
-    in chunks of one column along the sample axis.
-
-    Measured on the 60 s Talos walk (15.5 MB of doubles): 94 ms and 2.3 MB, against 133 ms
-    and 4.5 MB for gzip alone in h5py's automatic chunks (which mix columns); a column of
-    one joint is smooth, so its bytes shuffled by significance compress well and fast.
-    Both filters are standard HDF5 (any reader decodes them).
-    """
-    if values.size <= 256:
-        return {}
-    opts: dict[str, Any] = {"compression": "gzip", "compression_opts": 1, "shuffle": True}
-    if values.shape[0] >= 1024:
-        opts["chunks"] = (min(values.shape[0], CHUNK_ROWS),) + (1,) * (values.ndim - 1)
-    return opts
-
 
 class Dataset:
     """A dataset to write: values plus the attributes the layout requires."""
@@ -73,35 +56,35 @@ def write_trajectory(path: Path, root_attrs: Mapping[str, Any], datasets: Mappin
             dimension scale.
         group_attrs: ``"group" → {attribute: value}`` for groups (created if needed).
     """
+    from h5py import h5ds
+
     from hwpg_cli.io.h5image import hdf5_in_memory
 
     time = datasets["time"].values
     n = time.shape[0]
     with hdf5_in_memory(path, track_order=True) as f:
-        f.attrs["format"] = FORMAT
-        f.attrs["format_version"] = FORMAT_VERSION
-        for key, value in root_attrs.items():
-            f.attrs[key] = value
-        tds = f.create_dataset("time", data=time)
-        tds.attrs["units"], tds.attrs["frame"] = "s", ""
-        tds.make_scale("time")
+        set_attributes(f["/"].id, {"format": FORMAT, "format_version": FORMAT_VERSION, **root_attrs})
+        scale = create_dataset(f, "time", time)
+        set_attributes(scale, {"units": "s", "frame": ""})
+        h5ds.set_scale(scale, b"time")
+        groups = {"": f}
         for name, ds in datasets.items():
             if name == "time":
                 continue
             values = ds.values
-            h = f.create_dataset(name, data=values, **storage_options(values))
-            h.attrs["units"], h.attrs["frame"] = ds.units, ds.frame
-            for k, v in ds.attrs.items():
-                h.attrs[k] = v
+            group, _, leaf = name.rpartition("/")
+            if group not in groups:
+                groups[group] = f.require_group(group)
+            h = create_dataset(groups[group], leaf, values)
+            attrs = {"units": ds.units, "frame": ds.frame, **ds.attrs}
             columns = column_names(name, values.shape)
             if columns and "columns" not in ds.attrs:
-                h.attrs["columns"] = ",".join(columns)
+                attrs["columns"] = ",".join(columns)
+            set_attributes(h, attrs)
             if values.ndim >= 1 and values.shape[0] == n:
-                h.dims[0].attach_scale(tds)
-        for group, attrs in (group_attrs or {}).items():
-            g = f.require_group(group)
-            for k, v in attrs.items():
-                g.attrs[k] = v
+                h5ds.attach_scale(h, scale, 0)
+        for group, extra in (group_attrs or {}).items():
+            set_attributes(f.require_group(group).id, extra)
 
 
 def open_trajectory(path: str | Path, mode: str = "r"):
