@@ -1,6 +1,6 @@
 """The waist-bound posture's fast paths against their plain definitions: the joint-limit verdict against
 an exhaustive per-value check, the column extremes against numpy's, and the samples-last realization
-against the one from (n, 3, 3) waist rotations (the step-over planner's entry)."""
+against the one from (n, 3, 3) waist rotations (the step-over planner's entry) and the one in one chunk."""
 
 from __future__ import annotations
 
@@ -22,6 +22,14 @@ def talos():
     load_plugins()
     spec = load_robot_spec("talos")
     return spec, load_robot(spec)
+
+
+def _stage1(spec, robot, text):
+    from hwpg_cli.core import stages
+
+    gen = PatternGenerator(spec, parse_text(text, "walk"), robot)
+    steps = stages.footsteps(gen.ctx, gen.algorithm)
+    return steps, stages.stage1(steps, gen.algorithm)
 
 
 @pytest.mark.parametrize("n", [0, 1, 63, 64, 65, 1000])
@@ -60,12 +68,7 @@ def test_joint_limit_verdict_is_the_exhaustive_one(talos):
 
 def test_samples_last_realization_is_the_one_from_waist_matrices(talos):
     spec, robot = talos
-    text = ":stepseq 0.0 -0.095 0.0 0.2 0.19 10.0 0.2 -0.19 -10.0 0.0 0.19 0.0\n"
-    gen = PatternGenerator(spec, parse_text(text, "turns"), robot)
-    from hwpg_cli.core import stages
-
-    steps = stages.footsteps(gen.ctx, gen.algorithm)
-    s1 = stages.stage1(steps, gen.algorithm)
+    steps, s1 = _stage1(spec, robot, ":stepseq 0.0 -0.095 0.0 0.2 0.19 10.0 0.2 -0.19 -10.0 0.0 0.19 0.0\n")
     realizer = WaistBoundRealization.from_context(steps.ctx)
     com, yaw = s1.com.position, s1.com.yaw
     assert np.ptp(yaw) > 0.1  # the walk turns: the waist and the arm swing's frame yaw
@@ -74,3 +77,31 @@ def test_samples_last_realization_is_the_one_from_waist_matrices(talos):
     assert np.allclose(np.einsum("nij,nkj->nik", rot, rot), np.eye(3), atol=1e-15)
     plain = realizer.realize_at(np.array(pos), np.array(rot), yaw, s1.feet, steps.time)
     assert np.array_equal(fast.q, plain.q) and np.array_equal(fast.leg_reach, plain.leg_reach)
+
+
+@pytest.mark.parametrize("text", [
+    ":stepseq 0.0 -0.095 0.0 0.2 0.19 10.0 0.2 -0.19 -10.0 0.0 0.19 0.0\n",
+    ":stepseq 0.0 -0.085 0.0 0.6 0.17 0.0 0.0 -0.17 0.0\n",  # the left foot out of reach in its swing
+])
+def test_realization_in_chunks_is_the_one_in_one_piece(talos, monkeypatch, text):
+    """Chunks of 97 samples (a walk of ~1500 samples) give the very same posture, or the same rejection
+    naming the same first sample, as one chunk of the whole walk."""
+    from hwpg_cli.errors import OutOfReach
+    from hwpg_cli.posture import leg_ik, waist_bound
+
+    spec, robot = talos
+    steps, s1 = _stage1(spec, robot, text)
+    realizer = WaistBoundRealization.from_context(steps.ctx)
+    outcomes = []
+    for chunk in (10**6, 97):
+        monkeypatch.setattr(waist_bound, "CHUNK", chunk)
+        monkeypatch.setattr(leg_ik, "CHUNK", chunk)
+        try:
+            outcomes.append(realizer.realize(s1.com.position, s1.com.yaw, s1.feet, steps.time))
+        except OutOfReach as exc:
+            outcomes.append(str(exc))
+    if isinstance(outcomes[0], str):
+        assert outcomes[0] == outcomes[1] and "left foot is out of reach" in outcomes[0]
+    else:
+        assert np.array_equal(outcomes[0].q, outcomes[1].q)
+        assert np.array_equal(outcomes[0].leg_reach, outcomes[1].leg_reach)

@@ -21,8 +21,9 @@ from hwpg_cli.dynamics.batched import chunks, rotate_back, rotate_fixed, times_f
 _AXES = {"X": np.array([1.0, 0.0, 0.0]), "Y": np.array([0.0, 1.0, 0.0]), "Z": np.array([0.0, 0.0, 1.0])}
 
 
-#: samples solved at once: the temporaries stay small and in cache (a 60 s walk in one piece costs 1.6x)
-CHUNK = 2048
+#: samples solved at once: the temporaries stay in cache and come back from the allocator without page
+#: faults (a 60 s walk in one piece costs 1.5x as much; 2048 samples at once 1.1x: numpy's cost per call)
+CHUNK = 4096
 
 
 class LegStructureError(ValueError):
@@ -243,8 +244,8 @@ def _solve_chunk(geom: LegGeometry, base_pos: np.ndarray, base_rot: np.ndarray, 
     knee = np.arctan2(s_knee, c2 - l1 * l1 - l2 * l2)
     ankle_roll = np.arctan2(r[1], r[2])
     h = np.hypot(r[1], r[2])
-    # atan2(l1 sin(knee), l1 cos(knee) + l2), both scaled by 2 l2 > 0
-    ankle_pitch = np.arctan2(-r[0], h) - np.arctan2(s_knee, c2 - l1 * l1 + l2 * l2)
+    # atan2(l1 sin(knee), l1 cos(knee) + l2), both scaled by 2 l2 > 0, taken from the hip direction
+    ankle_pitch = _angle_difference(-r[0], h, s_knee, c2 - l1 * l1 + l2 * l2)
     roll_cs = _unit(r[2], r[1], h)  # cos, sin of ankle_roll without the trigonometry
     yaw, roll, pitch = _hip_angles(hip_rot, ankle_rot, roll_cs, knee + ankle_pitch)
     return np.stack([yaw, roll, pitch, knee, ankle_pitch, ankle_roll]), np.sqrt(c2)
@@ -273,6 +274,13 @@ def _hip_angles(hip_rot: np.ndarray, ankle_rot: np.ndarray, roll_cs: tuple[np.nd
     roll = np.arctan2(m21, cy * m1[1] - sy * m1[0])
     pitch = np.arctan2(cy * m2[0] + sy * m2[1], cy * m0[0] + sy * m0[1])
     return yaw, roll, pitch
+
+
+def _angle_difference(y1: np.ndarray, x1: np.ndarray, y2: np.ndarray, x2: np.ndarray) -> np.ndarray:
+    """atan2(y1, x1) - atan2(y2, x2) [rad] for x1 >= 0 and y2 >= 0 (the first in [-π/2, π/2], the second in
+    [0, π]), in one atan2 of the quotient of the two directions (one atan2 costs 20 ns a sample)."""
+    d = np.arctan2(y1 * x2 - x1 * y2, x1 * x2 + y1 * y2)
+    return np.where(d > 0.5 * np.pi, d - 2.0 * np.pi, d)  # the difference is in [-3π/2, π/2]
 
 
 def _unit(x: np.ndarray, y: np.ndarray, norm: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

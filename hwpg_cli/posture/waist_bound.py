@@ -10,23 +10,48 @@ reject the plan (exit 3) with the time, the joint and the amount.
 
 from __future__ import annotations
 
+import weakref
+from collections.abc import Callable
+
 import numpy as np
 
 from hwpg_cli.core.context import StageContext, is_multibody
-from hwpg_cli.dynamics.batched import rotate_fixed, times_fixed
+from hwpg_cli.dynamics.batched import chunks, rotate_fixed, times_fixed
 from hwpg_cli.errors import JointLimitExceeded, OutOfReach
 from hwpg_cli.feet.base import FeetTrajectories
 from hwpg_cli.feet.pitch_limits import OmegaSetting, PitchLimitError, ankle_pitches, omega_refusal
 from hwpg_cli.geometry.rotations import matrix_last_to_quat, quat_to_matrix, yaw_pitch_to_matrix_last
 from hwpg_cli.posture.arm_swing import arm_swing_angles
 from hwpg_cli.posture.base import Posture, register_posture_realizer
-from hwpg_cli.posture.leg_ik import LegGeometry, LegStructureError, solve_leg_ik_last
+from hwpg_cli.posture.leg_ik import CHUNK, LegGeometry, LegStructureError, solve_leg_ik_last
 from hwpg_cli.posture.newton_ik import LegChain, solve_leg_ik_along, why_unreachable
 from hwpg_cli.robot.multibody import MultibodyRobot
 from hwpg_cli.robot.robot_file import SIDES
 
 NAME = "waist bound to the CoM"
 LIMIT_TOLERANCE = 1e-9  # [rad] joints at a limit in the reference pose are not violations
+
+
+#: robot → its legs' solvers (both stages and every candidate walk of a planner realize on one robot)
+_SOLVERS: weakref.WeakKeyDictionary[MultibodyRobot, tuple[dict[str, LegGeometry], dict[str, LegChain]]] = \
+    weakref.WeakKeyDictionary()
+
+
+def leg_solvers(robot: MultibodyRobot) -> tuple[dict[str, LegGeometry], dict[str, LegChain]]:
+    """The closed-form geometry of each leg that has its structure, and the numerical IK chain of the
+    others (from the reference pose), once per robot: inspecting the model costs ~1 ms a leg."""
+    hit = _SOLVERS.get(robot)
+    if hit is None:
+        legs: dict[str, LegGeometry] = {}
+        chains: dict[str, LegChain] = {}
+        for side in SIDES:
+            leg = robot.legs[side]
+            try:
+                legs[side] = LegGeometry.from_model(robot.model, leg.joint_names, leg.sole_frame_name)
+            except LegStructureError:
+                chains[side] = LegChain.from_model(robot.model, leg.joint_names, leg.sole_frame_id, robot.q_ref)
+        hit = _SOLVERS[robot] = (legs, chains)
+    return hit
 
 
 @register_posture_realizer
@@ -51,14 +76,7 @@ class WaistBoundRealization:
         self.q_ref = q0
         self.R_base_ref = quat_to_matrix(q0[3:7])
         self.offset = q0[:3] - com_reference  # waist − CoM in the reference pose (yaw 0)
-        self.legs: dict[str, LegGeometry] = {}
-        self.chains: dict[str, LegChain] = {}
-        for side in SIDES:
-            leg = robot.legs[side]
-            try:
-                self.legs[side] = LegGeometry.from_model(robot.model, leg.joint_names, leg.sole_frame_name)
-            except LegStructureError:
-                self.chains[side] = LegChain.from_model(robot.model, leg.joint_names, leg.sole_frame_id, q0)
+        self.legs, self.chains = leg_solvers(robot)
         # The feet's forward offset from the waist in the reference pose (arm-swing origin).
         left, right = robot.sole_placements(q0)
         self.foot_ahead0 = {"left": left.translation[0] - q0[0], "right": right.translation[0] - q0[0]}
@@ -83,39 +101,49 @@ class WaistBoundRealization:
         return com.T + rotate_fixed(Rz, self.offset), times_fixed(Rz, self.R_base_ref)
 
     def realize(self, com: np.ndarray, com_yaw: np.ndarray, feet: FeetTrajectories, time: np.ndarray) -> Posture:
-        Rz = yaw_pitch_to_matrix_last(com_yaw)
-        return self._realize_last(*self._base_last(com, Rz), Rz, feet, time)
+        def base(sl: slice) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+            Rz = yaw_pitch_to_matrix_last(com_yaw[sl])
+            return (*self._base_last(com[sl], Rz), Rz)
+
+        return self._realize(base, com.shape[0], feet, time)
 
     def realize_at(self, base_pos: np.ndarray, base_rot: np.ndarray, com_yaw: np.ndarray, feet: FeetTrajectories,
                    time: np.ndarray) -> Posture:
         """The posture with the waist at (n, 3) ``base_pos`` [m] and (n, 3, 3) ``base_rot``, ``com_yaw`` [rad]
         the walking direction (the arm swing's frame)."""
-        return self._realize_last(np.ascontiguousarray(base_pos.T), np.ascontiguousarray(np.moveaxis(base_rot, 0, -1)),
-                                  yaw_pitch_to_matrix_last(com_yaw), feet, time)
+        def base(sl: slice) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+            return (np.ascontiguousarray(base_pos[sl].T), np.ascontiguousarray(np.moveaxis(base_rot[sl], 0, -1)),
+                    yaw_pitch_to_matrix_last(com_yaw[sl]))
 
-    def _realize_last(self, base_pos: np.ndarray, base_rot: np.ndarray, Rz: np.ndarray, feet: FeetTrajectories,
-                      time: np.ndarray) -> Posture:
-        """:meth:`realize_at` with the poses samples last: (3, n) [m], (3, 3, n), and ``Rz`` (3, 3, n) the
-        walking direction's yaw."""
-        n = base_pos.shape[1]
+        return self._realize(base, base_pos.shape[0], feet, time)
+
+    def _realize(self, base: Callable[[slice], tuple[np.ndarray, np.ndarray, np.ndarray]], n: int,
+                 feet: FeetTrajectories, time: np.ndarray) -> Posture:
+        """The posture of ``n`` samples, realized by chunks of samples (their temporaries stay in cache);
+        ``base(chunk)`` gives the waist poses samples last, (3, m) [m] and (3, 3, m), and the walking
+        direction's yaw rotations (3, 3, m)."""
         q = np.repeat(self.q_ref[None, :], n, axis=0)
-        q[:, :3] = base_pos.T
-        q[:, 3:7] = matrix_last_to_quat(base_rot)
-        reach = np.empty((n, 2))
-        soles = {}
+        reach, reachable = np.empty((n, 2)), np.ones((n, 2), dtype=bool)
+        waist = (np.empty((3, n)), np.empty((3, 3, n))) if self.chains else None  # for the numerical IK
+        for sl in chunks(n, CHUNK):
+            pos, rot, Rz = base(sl)
+            if waist is not None:
+                waist[0][:, sl], waist[1][..., sl] = pos, rot
+            self._realize_chunk(sl, q[sl], reach[sl], reachable[sl], pos, rot, Rz, feet)
         for i, side in enumerate(SIDES):
             ft = feet.side(side)
-            soles[side] = pos = np.ascontiguousarray(ft.position[:n].T)
-            rot = yaw_pitch_to_matrix_last(ft.yaw[:n], ft.pitch[:n])
-            res_q, res_reach = self._leg(side, base_pos, base_rot, pos, rot, time)
-            q[:, self.robot.legs[side].q_idx] = res_q
-            reach[:, i] = res_reach
-        if self.arm_gain and self.robot.arm_swing is not None:
-            sw = self.robot.arm_swing
-            for side in SIDES:
-                rel = soles[side] - base_pos
-                ahead = Rz[0, 0] * rel[0] + Rz[1, 0] * rel[1] + Rz[2, 0] * rel[2] - self.foot_ahead0[side]
-                q[:, sw.q_idx[side]] += arm_swing_angles(self.arm_gain, ahead, sw.dx_dq[side])
+            if side in self.chains:
+                assert waist is not None
+                rot = np.moveaxis(yaw_pitch_to_matrix_last(ft.yaw[:n], ft.pitch[:n]), -1, 0)
+                q[:, self.robot.legs[side].q_idx], reach[:, i] = self._numeric(
+                    side, waist[0].T, np.moveaxis(waist[1], -1, 0), ft.position[:n], rot, time)
+            elif not reachable[:, i].all():
+                k = int(np.argmin(reachable[:, i]))
+                length = self.legs[side].thigh + self.legs[side].shank
+                raise OutOfReach(
+                    f"the {side} foot is out of reach at t = {time[k]:.3f} s: hip–ankle distance "
+                    f"{reach[k, i] * length:.5f} m, {reach[k, i] * 100:.2f} % of the leg length {length:.5f} m "
+                    f"({reach_advice(ft.position[:n], q[:, :3], k)})", side)
         try:
             self.check_limits(q, time)
         except JointLimitExceeded as exc:
@@ -125,20 +153,27 @@ class WaistBoundRealization:
             raise refusal from None
         return Posture(q=q, leg_reach=reach)
 
-    def _leg(self, side: str, base_pos: np.ndarray, base_rot: np.ndarray, pos: np.ndarray, rot: np.ndarray,
-             time: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(n, 6) joint angles [rad] and (n,) reach of a leg for poses samples last; reject the plan out of reach."""
-        if side in self.chains:
-            return self._numeric(side, base_pos.T, np.moveaxis(base_rot, -1, 0), pos.T, np.moveaxis(rot, -1, 0), time)
-        res = solve_leg_ik_last(self.legs[side], base_pos, base_rot, pos, rot)
-        if not res.reachable.all():
-            k = int(np.argmin(res.reachable))
-            length = self.legs[side].thigh + self.legs[side].shank
-            raise OutOfReach(
-                f"the {side} foot is out of reach at t = {time[k]:.3f} s: hip–ankle distance "
-                f"{res.reach[k] * length:.5f} m, {res.reach[k] * 100:.2f} % of the leg length {length:.5f} m "
-                f"({reach_advice(pos.T, base_pos.T, k)})", side)
-        return res.q, res.reach
+    def _realize_chunk(self, sl: slice, q: np.ndarray, reach: np.ndarray, reachable: np.ndarray, base_pos: np.ndarray,
+                       base_rot: np.ndarray, Rz: np.ndarray, feet: FeetTrajectories) -> None:
+        """Fill the chunk ``sl`` of the posture: ``q`` (m, nq) its rows (the reference pose), ``reach`` and
+        ``reachable`` (m, 2) of the closed-form legs; the waist poses and yaw rotations as in :meth:`_realize`."""
+        q[:, :3] = base_pos.T
+        q[:, 3:7] = matrix_last_to_quat(base_rot)
+        soles = {}
+        for i, side in enumerate(SIDES):
+            ft = feet.side(side)
+            soles[side] = pos = np.ascontiguousarray(ft.position[sl].T)
+            if side in self.legs:
+                res = solve_leg_ik_last(self.legs[side], base_pos, base_rot, pos,
+                                        yaw_pitch_to_matrix_last(ft.yaw[sl], ft.pitch[sl]))
+                q[:, self.robot.legs[side].q_idx] = res.q
+                reach[:, i], reachable[:, i] = res.reach, res.reachable
+        if self.arm_gain and self.robot.arm_swing is not None:
+            sw = self.robot.arm_swing
+            for side in SIDES:
+                rel = soles[side] - base_pos
+                ahead = Rz[0, 0] * rel[0] + Rz[1, 0] * rel[1] + Rz[2, 0] * rel[2] - self.foot_ahead0[side]
+                q[:, sw.q_idx[side]] += arm_swing_angles(self.arm_gain, ahead, sw.dx_dq[side])
 
     def _omega_refusal(self, joint: str, q: np.ndarray, feet: FeetTrajectories, time: np.ndarray
                        ) -> PitchLimitError | None:
