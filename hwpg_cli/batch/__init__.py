@@ -10,12 +10,16 @@
 
 from __future__ import annotations
 
-from hwpg_cli.batch.jobs import VERDICTS, Job, JobResult, failed_result, make_jobs, parse_sweep
-from hwpg_cli.batch.run import Engine, run_batch
-from hwpg_cli.batch.summary import SUMMARY_FIELDS, batch_exit_code, summary_table, summary_text
+from typing import TYPE_CHECKING
 
-__all__ = ["VERDICTS", "Job", "JobResult", "failed_result", "make_jobs", "parse_sweep", "Engine", "run_batch",
-           "SUMMARY_FIELDS", "batch_exit_code", "summary_table", "summary_text", "make_engine"]
+from hwpg_cli.batch.jobs import VERDICTS, Job, JobResult, failed_result, make_jobs, parse_sweep
+
+if TYPE_CHECKING:
+    from hwpg_cli.batch.run import Engine
+
+# The client loop and the summary are imported from their modules, not here: one ``hwpg plan``
+# needs the job model only (the others cost it 10 ms of imports).
+__all__ = ["VERDICTS", "Job", "JobResult", "failed_result", "make_jobs", "parse_sweep", "make_engine"]
 
 
 def make_engine(scheduler: str | None, workers: int, n_jobs: int) -> Engine:
@@ -29,3 +33,4 @@ def make_engine(scheduler: str | None, workers: int, n_jobs: int) -> Engine:
     if workers <= 1 or n_jobs <= 1:
         return SerialEngine()
     return ProcessEngine(min(workers, n_jobs))
+

@@ -62,8 +62,10 @@ def run_jobs(job_list: list[Any], work: Any, run: BatchRun) -> None:
     Raises:
         BatchFailed: some jobs failed (the exit code says the worst kind).
     """
-    from hwpg_cli.batch import batch_exit_code, make_engine, run_batch, summary_table, summary_text
+    from hwpg_cli.batch import make_engine
     from hwpg_cli.batch.progress import BatchProgress
+    from hwpg_cli.batch.run import run_batch
+    from hwpg_cli.batch.summary import batch_exit_code, summary_table, summary_text
     from hwpg_cli.io.atomic import atomic_output
 
     quiet, summary_path = run.quiet, run.summary_path

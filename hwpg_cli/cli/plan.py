@@ -2,14 +2,19 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import click
 
 from hwpg_cli.cli.batches import BatchRun, batch_options, check_batch_options, run_jobs
 from hwpg_cli.errors import OptionError
 from hwpg_cli.planning import PlanOptions, plan_one
+
+if TYPE_CHECKING:
+    from hwpg_cli.batch.jobs import Job
 
 PLAN_EPILOG = (
     "\b\nExamples:\n"
@@ -64,7 +69,7 @@ def plan(scripts: tuple[Path, ...], output: str | None, robot: str | None, overr
     preview control, whole-body posture (waist bound to the CoM, leg IK, arm
     swing), multibody ZMP, second preview stage, corrected posture.
     """
-    from hwpg_cli.batch import make_jobs
+    from hwpg_cli.batch.jobs import make_jobs
     from hwpg_cli.io.output_folders import prepare_output_dir, prepare_output_file
 
     many = len(scripts) > 1 or bool(sweeps)
@@ -97,13 +102,7 @@ def plan(scripts: tuple[Path, ...], output: str | None, robot: str | None, overr
     spec, specs = robots_of_scripts([job.script for job in job_list], robot)  # --robot, else each :robot
     if len(job_list) == 1 and summary_path is None and scheduler is None and not simulate:
         first = job_list[0]
-        from hwpg_cli.validation.verdict import summary_before_failure
-
-        with summary_before_failure(quiet, click.echo):
-            _, line = plan_one(Path(first.script), Path(first.output), specs.get(first.script, spec),
-                               first.overrides, options=options)
-        if not quiet:
-            click.echo(line)
+        _plan_single(first, specs.get(first.script, spec), options, quiet)
         return
     from hwpg_cli.batch.work import PlanWork, SweepWork, Work
 
@@ -114,3 +113,16 @@ def plan(scripts: tuple[Path, ...], output: str | None, robot: str | None, overr
 
         work = SweepWork(plan_work, ReplayOptions())
     run_jobs(job_list, work, BatchRun(jobs, scheduler, fail_fast, summary_path, quiet))
+
+
+def _plan_single(job: Job, spec: Any, options: PlanOptions, quiet: bool) -> None:
+    """Plan one job in this process and print its summary (on a failed check too, before the error)."""
+    guard: contextlib.AbstractContextManager[None] = contextlib.nullcontext()  # --no-validate: nothing fails
+    if options.validate:  # (hwpg_cli.validation costs a --no-validate plan 40 ms of imports)
+        from hwpg_cli.validation.verdict import summary_before_failure
+
+        guard = summary_before_failure(quiet, click.echo)
+    with guard:
+        _, line = plan_one(Path(job.script), Path(job.output), spec, job.overrides, options=options)
+    if not quiet:
+        click.echo(line)

@@ -8,8 +8,10 @@ through a machine-specific path.
 
 from __future__ import annotations
 
+import csv
 import functools
 import importlib.metadata
+from collections.abc import Iterator
 from pathlib import Path
 
 DISTRIBUTION = "example-robot-data"
@@ -28,13 +30,24 @@ def example_robot_data_dir() -> Path:
         raise ModelFilesNotFound(
             f"the Python package {DISTRIBUTION!r} is not installed (pip install {DISTRIBUTION})"
         ) from exc
-    for f in dist.files or ():
-        parts = f.parts
+    for parts in _installed_files(dist):
         if "example-robot-data" in parts and "robots" in parts:
             i = parts.index("robots")
             if i > 0 and parts[i - 1] == "example-robot-data":
                 return Path(str(dist.locate_file(Path(*parts[: i + 1]))))
     raise ModelFilesNotFound(f"{DISTRIBUTION} is installed but has no robots/ folder")
+
+
+def _installed_files(dist: importlib.metadata.Distribution) -> Iterator[tuple[str, ...]]:
+    """The parts of every path ``dist`` installed, from its RECORD read as CSV text: ``dist.files``
+    makes a path object of each of its ~1000 files first, 10 ms of every ``hwpg plan``."""
+    record = dist.read_text("RECORD")
+    if record is None:  # not a wheel's .dist-info (an egg's installed-files.txt): pathlib's way
+        yield from (f.parts for f in dist.files or ())
+        return
+    for row in csv.reader(record.splitlines()):
+        if row:
+            yield tuple(row[0].split("/"))
 
 
 def example_robot_data_version() -> str:
