@@ -98,7 +98,8 @@ class CollisionModel:
         import pinocchio as pin
 
         from hwpg_cli.dynamics.tree import kinematic_tree
-        from hwpg_cli.validation.advancement import PairGeometry, advance, support_of
+        from hwpg_cli.validation.advancement import advance
+        from hwpg_cli.validation.supports import PairGeometry, support_of
 
         gm = self.geom_model
         n, npairs = q.shape[0], len(self.pair_names)
@@ -117,10 +118,12 @@ class CollisionModel:
 
         def measure(k: int, ids: list[int]) -> tuple[np.ndarray, np.ndarray]:
             pin.updateGeometryPlacements(model, data, gm, gd, q[k])
-            res = [distance(gm, gd, i) for i in ids]
-            gap = np.array([r.getNearestPoint2() - r.getNearestPoint1() for r in res])
-            norm = np.linalg.norm(gap, axis=1, keepdims=True)
-            return np.array([r.min_distance for r in res]), gap / np.where(norm > 0.0, norm, 1.0)
+            d, gap = np.empty(len(ids)), np.empty((len(ids), 3))
+            for row, i in enumerate(ids):
+                r = distance(gm, gd, i)
+                d[row], gap[row] = r.min_distance, r.getNearestPoint2() - r.getNearestPoint1()
+            norm = np.sqrt((gap * gap).sum(axis=1, keepdims=True))
+            return d, gap / np.where(norm > 0.0, norm, 1.0)
 
         geo = getattr(self, "_pair_geometry", None)
         if geo is None:  # built once per model: the support functions transform every hull vertex
