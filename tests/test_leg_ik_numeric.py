@@ -156,3 +156,29 @@ def test_g1_plan_puts_the_soles_on_feet(tmp_path):
         for s in ("left", "right"):
             worst = max(worst, float(np.linalg.norm(data.oMf[robot.legs[s].sole_frame_id].translation - feet[s][k])))
     assert worst < 1e-7
+
+
+@pytest.mark.parametrize("rank", [6, 5, 3])
+def test_damped_normal_equations_solved_on_rows_of_samples_as_lapack_does(rank):
+    """The Gauss-Newton step's 6 x 6 systems (J^T J + damping I) x = g, solved for every sample at once by
+    Cholesky samples last, against numpy's LU solve: full-rank and rank-deficient J (a straight knee),
+    dampings from 1e-12 (converged samples) to 1."""
+    from hwpg_cli.posture.newton_ik import _cholesky_solve
+
+    rng = np.random.default_rng(rank)
+    n = 500
+    J = rng.normal(size=(n, 6, rank)) @ rng.normal(size=(n, rank, 6))  # (N, 6 errors, 6 joints)
+    damping = 10.0 ** rng.uniform(-12, 0, n)
+    g = rng.normal(size=(n, 6))
+    H = np.einsum("nki,nkj->nij", J, J)
+    got = _cholesky_solve(np.moveaxis(H, 0, -1), g.T, damping).T
+    ref = np.linalg.solve(H + damping[:, None, None] * np.eye(6), g[..., None])[..., 0]
+    # both backward stable: a residual of rounding size against the system's size (normwise backward
+    # error), and the same solution where the system is well conditioned
+    A = H + damping[:, None, None] * np.eye(6)
+    residual = np.linalg.norm(np.einsum("nij,nj->ni", A, got) - g, axis=1)
+    scale = np.linalg.norm(A, 2, axis=(1, 2)) * np.linalg.norm(got, axis=1) + np.linalg.norm(g, axis=1)
+    assert (residual / scale).max() < 1e-14
+    good = np.linalg.cond(A) < 1e6
+    assert good.sum() > n // 5
+    assert np.allclose(got[good], ref[good], rtol=1e-8, atol=1e-12)

@@ -3,8 +3,9 @@
 For legs whose axes do not allow the closed form of :mod:`hwpg_cli.posture.leg_ik`
 (Unitree G1: hip pitch-roll-yaw whose axes miss each other by 1.8 cm). Every
 sample is solved at once by damped Gauss-Newton (Levenberg-Marquardt) on the
-sole pose: the chain's forward kinematics and Jacobian are numpy expressions
-over all samples (no Python loop per sample), each step is projected onto the
+sole pose: the chain's forward kinematics, Jacobian and normal equations are
+numpy expressions on rows of samples (samples last, as dynamics/batched.py; no
+Python loop per sample, no batched 3 x 3 or 6 x 6 products), each step is projected onto the
 joint limits, and the samples that have converged drop out of the next
 iteration. Starting from the reference pose's leg angles (a bent knee) keeps
 the knee-forward branch.
@@ -21,6 +22,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+
+from hwpg_cli.dynamics.batched import rotate_back, rotate_fixed, times_fixed
 
 #: sole error [m, rad] below which a sample stops iterating
 TOLERANCE = 1e-10
@@ -111,18 +114,26 @@ class LegChain:
         Returns:
             (N, n, 3) joint origins [m], (N, n, 3) world axes, (N, 3, 3) sole rotations, (N, 3) sole positions [m].
         """
-        n, m = q.shape
-        R = np.broadcast_to(np.eye(3), (n, 3, 3)).reshape(n * 3, 3)
-        p = np.zeros((n, 3))
-        origins, axes = np.empty((n, m, 3)), np.empty((n, m, 3))
+        origins, axes, R, p = self.forward_last(np.ascontiguousarray(np.asarray(q, dtype=float).T))
+        return np.moveaxis(origins, -1, 0), np.moveaxis(axes, -1, 0), np.moveaxis(R, -1, 0), p.T
+
+    def forward_last(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`forward` samples last, for (n, N) angles: (n, 3, N) origins [m] and axes, (3, 3, N) sole
+        rotations, (3, N) sole positions [m] (rows of samples: no batched 3 x 3 products)."""
+        m, n = q.shape
+        origins, axes = np.empty((m, 3, n)), np.empty((m, 3, n))
         sin, cos = np.sin(q), np.cos(q)
-        # (3N, 3) @ (3, k) products: one GEMM each, not N small products
+        R = p = None  # the parent frame at the hip: the identity
         for i in range(m):
-            p = p + (R @ self.pos[i]).reshape(n, 3)
-            A = (R @ self.rot[i]).reshape(n, 3, 3)
-            origins[:, i], axes[:, i] = p, (A.reshape(n * 3, 3) @ self.axis[i]).reshape(n, 3)
-            R = _turn(A, self.axis[i], sin[:, i], cos[:, i]).reshape(n * 3, 3)
-        return origins, axes, (R @ self.sole_rot).reshape(n, 3, 3), p + (R @ self.sole_pos).reshape(n, 3)
+            if R is None or p is None:
+                A = np.broadcast_to(self.rot[i][:, :, None], (3, 3, n))
+                p = np.broadcast_to(self.pos[i][:, None], (3, n))
+            else:
+                A, p = times_fixed(R, self.rot[i]), p + rotate_fixed(R, self.pos[i])
+            origins[i], axes[i] = p, rotate_fixed(A, self.axis[i])
+            R = _turn(A, self.axis[i], self.skew[i], self.skew2[i], sin[i], cos[i])
+        assert R is not None and p is not None
+        return origins, axes, times_fixed(R, self.sole_rot), p + rotate_fixed(R, self.sole_pos)
 
     def _extreme_lengths(self) -> tuple[float, float]:
         """Longest and shortest first→last joint distance within the limits [m].
@@ -187,41 +198,56 @@ def solve_leg_ik_numeric(chain: LegChain, base_pos: np.ndarray, base_rot: np.nda
     ``base_*``: the placement of the leg's parent joint, (N, 3) and (N, 3, 3) or one pose.
     ``q0``: (N, n) or (n,) starting angles (default: the reference pose's).
     """
-    sole_pos, sole_rot = np.atleast_2d(sole_pos), np.reshape(sole_rot, (-1, 3, 3))
-    n = max(sole_pos.shape[0], np.atleast_2d(base_pos).shape[0])
-    base_pos = np.broadcast_to(np.atleast_2d(base_pos), (n, 3))
-    base_rot = np.broadcast_to(np.reshape(base_rot, (-1, 3, 3)), (n, 3, 3))
-    # the target in the parent joint's frame
-    t_pos = np.einsum("nji,nj->ni", base_rot, np.broadcast_to(sole_pos, (n, 3)) - base_pos)
-    t_rot = np.einsum("nji,njk->nik", base_rot, np.broadcast_to(sole_rot, (n, 3, 3)))
-    q = np.array(np.broadcast_to(chain.q_start if q0 is None else q0, (n, len(chain.joint_names))), dtype=float)
+    t_pos, t_rot = _targets(base_pos, base_rot, sole_pos, sole_rot)
+    n = t_pos.shape[1]
+    q = np.array(np.broadcast_to(chain.q_start if q0 is None else q0, (n, len(chain.joint_names))).T, dtype=float)
     residual = np.full(n, np.inf)
     # the samples still iterating, kept compact (no fancy indexing of the targets at every step)
     active, qa, pa, ra, last = np.arange(n), q.copy(), t_pos, t_rot, residual.copy()
+    lower, upper = chain.lower[:, None], chain.upper[:, None]
     it = 0
     for it in range(1, MAX_ITERATIONS + 1):
         err, jt = _error_and_jacobian(chain, qa, pa, ra)
-        r = np.sqrt(np.einsum("ni,ni->n", err, err))
+        r = np.sqrt(err[0] * err[0] + err[1] * err[1] + err[2] * err[2] + err[3] * err[3] + err[4] * err[4]
+                    + err[5] * err[5])
         # done: solved, or stalled against a limit or the straight knee (no longer improving)
         done = (r <= TOLERANCE) | ((r > 0.999 * last) & (it > 3))
         if done.any():
-            q[active[done]], residual[active[done]] = qa[done], r[done]
+            q[:, active[done]], residual[active[done]] = qa[:, done], r[done]
             keep = ~done
-            active, qa, pa, ra, r, err, jt = active[keep], qa[keep], pa[keep], ra[keep], r[keep], err[keep], jt[keep]
+            active, qa, pa, ra, r, err, jt = (active[keep], qa[:, keep], pa[:, keep], ra[..., keep], r[keep],
+                                              err[:, keep], jt[..., keep])
         if active.size == 0:
             break
         last = r
-        lam = (DAMPING * r * r + 1e-12)[:, None, None] * np.eye(jt.shape[1])
-        dq = np.linalg.solve(np.einsum("nik,njk->nij", jt, jt) + lam, np.einsum("nik,nk->ni", jt, err)[..., None])
-        dq = dq[..., 0]
-        dq *= np.minimum(1.0, MAX_STEP / np.maximum(np.abs(dq).max(axis=1), 1e-300))[:, None]
-        qa = np.clip(qa + dq, chain.lower, chain.upper)
+        dq = _damped_step(jt, err, DAMPING * r * r + 1e-12)
+        dq *= np.minimum(1.0, MAX_STEP / np.maximum(np.abs(dq).max(axis=0), 1e-300))
+        qa = np.clip(qa + dq, lower, upper)
     if active.size:  # the last step's residual
         err, _ = _error_and_jacobian(chain, qa, pa, ra)
-        q[active], residual[active] = qa, np.linalg.norm(err, axis=1)
+        q[:, active], residual[active] = qa, np.linalg.norm(err, axis=0)
     distance = _target_distance(chain, t_pos, t_rot)
+    q = np.ascontiguousarray(q.T)
     at_limit = (q <= chain.lower + 1e-9) | (q >= chain.upper - 1e-9)
     return NewtonIKResult(q, distance / chain.longest, distance, residual, residual <= CONVERGED, at_limit, it)
+
+
+def _targets(base_pos: np.ndarray, base_rot: np.ndarray, sole_pos: np.ndarray, sole_rot: np.ndarray
+             ) -> tuple[np.ndarray, np.ndarray]:
+    """The sole targets in the parent joint's frame, samples last: (3, N) [m] and (3, 3, N), from world
+    poses (N, 3), (N, 3, 3) or one pose each."""
+    sole_pos, sole_rot = np.atleast_2d(sole_pos), np.reshape(sole_rot, (-1, 3, 3))
+    base_pos, base_rot = np.atleast_2d(base_pos), np.reshape(base_rot, (-1, 3, 3))
+    n = max(sole_pos.shape[0], base_pos.shape[0])
+
+    def last(a: np.ndarray) -> np.ndarray:
+        return np.ascontiguousarray(np.moveaxis(np.broadcast_to(a, (n,) + a.shape[1:]), 0, -1))
+
+    Rb, S = last(base_rot), last(sole_rot)
+    t_rot = np.empty((3, 3, n))
+    for k in range(3):
+        t_rot[:, k] = rotate_back(Rb, S[:, k])
+    return rotate_back(Rb, last(sole_pos) - last(base_pos)), t_rot
 
 
 def solve_leg_ik_along(chain: LegChain, base_pos: np.ndarray, base_rot: np.ndarray, sole_pos: np.ndarray,
@@ -269,53 +295,86 @@ def why_unreachable(chain: LegChain, res: NewtonIKResult, k: int) -> str:
 
 def _target_distance(chain: LegChain, t_pos: np.ndarray, t_rot: np.ndarray) -> np.ndarray:
     """Hip–ankle distance of the targets [m]: first joint origin to the last one placed by the sole."""
-    hip = chain.pos[0]
     # the last joint's origin in the sole frame is -sole_rot^T sole_pos
-    ankle = t_pos - np.einsum("nij,j->ni", t_rot, chain.sole_rot.T @ chain.sole_pos)
-    return np.linalg.norm(ankle - hip, axis=1)
+    ankle = t_pos - rotate_fixed(t_rot, chain.sole_rot.T @ chain.sole_pos)
+    return np.linalg.norm(ankle - chain.pos[0][:, None], axis=0)
 
 
 def _error_and_jacobian(chain: LegChain, q: np.ndarray, t_pos: np.ndarray,
                         t_rot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(N, 6) sole error (position [m], rotation vector [rad]) and the (N, n, 6) transposed Jacobian.
+    """(6, N) sole error (position [m], rotation vector [rad]) and the (n, 6, N) transposed Jacobian of
+    (n, N) angles, samples last.
 
     Both in the parent joint's frame; column i of the Jacobian is (a_i x (p - o_i), a_i) for joint i
     of axis a_i through o_i.
     """
-    origins, axes, R, p = chain.forward(q)
-    e_rot = _log3(np.einsum("nij,nkj->nik", t_rot, R))
-    err = np.concatenate([t_pos - p, e_rot], axis=1)
-    d = p[:, None, :] - origins
-    a0, a1, a2 = axes[..., 0], axes[..., 1], axes[..., 2]
-    d0, d1, d2 = d[..., 0], d[..., 1], d[..., 2]
-    jt = np.stack([a1 * d2 - a2 * d1, a2 * d0 - a0 * d2, a0 * d1 - a1 * d0, a0, a1, a2], axis=2)
+    origins, axes, R, p = chain.forward_last(q)
+    err = np.empty((6, p.shape[1]))
+    err[:3] = t_pos - p
+    err[3:] = _log3(t_rot, R)
+    d = p[None] - origins
+    a0, a1, a2 = axes[:, 0], axes[:, 1], axes[:, 2]
+    d0, d1, d2 = d[:, 0], d[:, 1], d[:, 2]
+    jt = np.empty((q.shape[0], 6, q.shape[1]))
+    jt[:, 0], jt[:, 1], jt[:, 2] = a1 * d2 - a2 * d1, a2 * d0 - a0 * d2, a0 * d1 - a1 * d0
+    jt[:, 3:] = axes
     return err, jt
 
 
-def _log3(R: np.ndarray) -> np.ndarray:
-    """(N, 3) rotation vectors of (N, 3, 3) rotations (angles below pi)."""
-    w = 0.5 * np.stack([R[:, 2, 1] - R[:, 1, 2], R[:, 0, 2] - R[:, 2, 0], R[:, 1, 0] - R[:, 0, 1]], axis=1)
-    s = np.linalg.norm(w, axis=1)
-    c = 0.5 * (np.trace(R, axis1=1, axis2=2) - 1.0)
+def _damped_step(jt: np.ndarray, err: np.ndarray, damping: np.ndarray) -> np.ndarray:
+    """(n, N) Levenberg-Marquardt steps (J^T J + damping I)^-1 J^T err for the (n, 6, N) transposed
+    Jacobians, (6, N) errors and (N,) dampings > 0, samples last."""
+    return _cholesky_solve(np.einsum("ack,bck->abk", jt, jt), np.einsum("ack,ck->ak", jt, err), damping)
+
+
+def _cholesky_solve(H: np.ndarray, g: np.ndarray, damping: np.ndarray) -> np.ndarray:
+    """(n, N) solutions x of (H + damping I) x = g for (n, n, N) symmetric positive semi-definite H,
+    (n, N) g and (N,) damping > 0: Cholesky on rows of samples (numpy's batched LU of 6 x 6 systems
+    costs 1 µs a sample, this a fifth). The pivots of H + damping I are at least ``damping``: the floor
+    only keeps rounding from taking a square root of less."""
+    n = H.shape[0]
+    L: list[list[np.ndarray]] = [[] for _ in range(n)]  # L[i][k], k <= i
+    for i in range(n):
+        for k in range(i):
+            L[i].append((H[i, k] - sum((L[i][t] * L[k][t] for t in range(k)), np.zeros_like(damping))) / L[k][k])
+        d = H[i, i] + damping - sum((L[i][t] * L[i][t] for t in range(i)), np.zeros_like(damping))
+        L[i].append(np.sqrt(np.maximum(d, damping)))
+    y: list[np.ndarray] = []
+    for i in range(n):
+        y.append((g[i] - sum((L[i][t] * y[t] for t in range(i)), np.zeros_like(damping))) / L[i][i])
+    x: list[np.ndarray] = [damping] * n
+    for i in reversed(range(n)):
+        x[i] = (y[i] - sum((L[t][i] * x[t] for t in range(i + 1, n)), np.zeros_like(damping))) / L[i][i]
+    return np.stack(x)
+
+
+def _log3(T: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """(3, N) rotation vectors of T·Rᵀ for (3, 3, N) rotations (angles below pi), samples last."""
+    def m(i: int, j: int) -> np.ndarray:  # (T·Rᵀ)[i, j]
+        return T[i, 0] * R[j, 0] + T[i, 1] * R[j, 1] + T[i, 2] * R[j, 2]
+
+    w = 0.5 * np.stack([m(2, 1) - m(1, 2), m(0, 2) - m(2, 0), m(1, 0) - m(0, 1)])
+    s = np.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
+    c = 0.5 * (m(0, 0) + m(1, 1) + m(2, 2) - 1.0)
     angle = np.arctan2(s, c)
     scale = np.where(s > 1e-12, angle / np.where(s > 1e-12, s, 1.0), 1.0)
-    return w * scale[:, None]
+    return w * scale
 
 
-def _turn(A: np.ndarray, axis: np.ndarray, sin: np.ndarray, cos: np.ndarray) -> np.ndarray:
-    """(N, 3, 3) ``A @ Rot(axis, angle)`` for per-sample sin and cos of the angle."""
+def _turn(A: np.ndarray, axis: np.ndarray, K: np.ndarray, K2: np.ndarray, sin: np.ndarray, cos: np.ndarray
+          ) -> np.ndarray:
+    """(3, 3, N) ``A @ Rot(axis, angle)`` for per-sample sin and cos of the angle (``K``, ``K2``: the axis's
+    cross-product matrix and its square), samples last."""
     k = int(np.argmax(np.abs(axis)))
     if abs(abs(axis[k]) - 1.0) < 1e-12:  # a frame axis: two columns turn, the third stays
         j, m = (k + 1) % 3, (k + 2) % 3
-        s = sin[:, None] * np.sign(axis[k])
-        c = cos[:, None]
-        out = np.empty_like(A)
-        out[:, :, k] = A[:, :, k]
-        out[:, :, j] = c * A[:, :, j] + s * A[:, :, m]
-        out[:, :, m] = c * A[:, :, m] - s * A[:, :, j]
+        s = sin * np.sign(axis[k])
+        out = np.empty((3, 3) + sin.shape)
+        out[:, k] = A[:, k]
+        out[:, j] = cos * A[:, j] + s * A[:, m]
+        out[:, m] = cos * A[:, m] - s * A[:, j]
         return out
-    K = _skew(axis)
-    return A + sin[:, None, None] * (A @ K) + (1.0 - cos)[:, None, None] * (A @ (K @ K))
+    return A + sin * times_fixed(A, K) + (1.0 - cos) * times_fixed(A, K2)
 
 
 def _skew(a: np.ndarray) -> np.ndarray:
