@@ -178,3 +178,17 @@ def test_groups_of_branching_trees_match_pinocchio():
     ref_zmp, ref_com = pinocchio_zmp(model, q, v, a)
     np.testing.assert_allclose(zmp, ref_zmp, rtol=0, atol=1e-9)
     np.testing.assert_allclose(com, ref_com, rtol=0, atol=1e-12)
+
+
+def test_threads_keep_their_own_arrays():
+    # the recursion's arrays are kept for the next call of the same thread: two threads running the
+    # same model at once must not share them
+    from concurrent.futures import ThreadPoolExecutor
+
+    model = load_model(load_robot_spec("talos").urdf)
+    motions = [random_motion(model, 20000, seed=9 + i) for i in range(2)]  # 7 chunks each
+    alone = [multibody_zmp(model, None, *x)[0] for x in motions]
+    with ThreadPoolExecutor(2) as pool:
+        runs = list(pool.map(lambda i: multibody_zmp(model, None, *motions[i % 2])[0], range(6)))
+    for i, zmp in enumerate(runs):
+        np.testing.assert_array_equal(zmp, alone[i % 2])

@@ -65,3 +65,23 @@ def test_zmp_of_a_horizontally_accelerated_rigid_robot_is_the_cart_table_zmp(tal
     zmp, com = multibody_zmp(model, model.createData(), q, v, a)
     np.testing.assert_allclose(zmp[0, 0], com[0, 0] - com[0, 2] * 0.7 / GRAVITY, atol=1e-12)
     np.testing.assert_allclose(zmp[0, 1], com[0, 1], atol=1e-12)
+
+
+@pytest.mark.parametrize("block", [1, 7, 2048])
+def test_velocities_and_accelerations_are_the_central_differences_of_pinocchio(talos, block, monkeypatch):
+    # the joints are differentiated a block of samples at a time: every block boundary must be seamless
+    import hwpg_cli.dynamics.finite_differences as fd
+
+    monkeypatch.setattr(fd, "_BLOCK", block)
+    rng = np.random.default_rng(2)
+    model = talos.model
+    qs = [talos.q_ref.copy()]
+    for _ in range(40):
+        qs.append(pin.integrate(model, qs[-1], rng.normal(scale=0.01, size=model.nv)))
+    q, T = np.array(qs), 0.005
+    d = np.array([pin.difference(model, q[k], q[k + 1]) for k in range(len(q) - 1)])
+    v, a = differentiate(model, q, T)
+    np.testing.assert_allclose(v[1:-1], (d[1:] + d[:-1]) / (2 * T), rtol=0, atol=1e-10)
+    np.testing.assert_allclose(a[1:-1], (d[1:] - d[:-1]) / T**2, rtol=0, atol=1e-7)
+    np.testing.assert_allclose(v[[0, -1]], d[[0, -1]] / T, rtol=0, atol=1e-10)
+    np.testing.assert_array_equal(a[[0, -1]], a[[1, -2]])

@@ -84,15 +84,29 @@ def differentiate(model, q: np.ndarray, period: float) -> tuple[np.ndarray, np.n
     n, nv = q.shape[0], model.nv
     if n < 3:
         return np.zeros((n, nv)), np.zeros((n, nv))
-    d = configuration_differences(q)
     v, a = np.empty((n, nv)), np.empty((n, nv))
-    # in place, in the order (d[k] + d[k−1]) / 2T and (d[k] − d[k−1]) / T²
+    _central(root_log(*_root_rows(q)).T, v[:, :6], a[:, :6], period)
+    for s in range(0, n - 2, _BLOCK):  # the joints' a block at a time (no (N, nv) temporary): rows s+1 … e−2
+        e = min(n, s + _BLOCK + 2)
+        _central(q[s + 1:e, 7:] - q[s:e - 1, 7:], v[s:e, 6:], a[s:e, 6:], period, first=s == 0, last=e == n)
+    return v, a
+
+
+#: samples per block of the joints' differences
+_BLOCK = 2048
+
+
+def _central(d: np.ndarray, v: np.ndarray, a: np.ndarray, period: float, first: bool = True,
+             last: bool = True) -> None:
+    """Fill the rows of v and a between the m differences d (m + 1 rows) in place: (d[k] + d[k−1]) / 2T
+    and (d[k] − d[k−1]) / T²; the first and last rows, one-sided, at the motion's ends only."""
     np.add(d[1:], d[:-1], out=v[1:-1])
     v[1:-1] /= 2 * period
-    np.divide(d[0], period, out=v[0])
-    np.divide(d[-1], period, out=v[-1])
     np.subtract(d[1:], d[:-1], out=a[1:-1])
     a[1:-1] /= period**2
-    a[0] = a[1]
-    a[-1] = a[-2]
-    return v, a
+    if first:
+        np.divide(d[0], period, out=v[0])
+        a[0] = a[1]
+    if last:
+        np.divide(d[-1], period, out=v[-1])
+        a[-1] = a[-2]

@@ -30,7 +30,8 @@ class JointGroup:
         slot: the joints' parents' positions in the parent group (a slice when consecutive, or
             slice(0, 1) when the parent group is one joint, whose stack broadcasts).
         kind: ``"free_flyer"``, ``"revolute"`` or ``"prismatic"``.
-        idx_q, idx_v: (G,) first index of each joint in q and v; unbounded: (G,) bool, (cos θ, sin θ) in q.
+        idx_q, idx_v: (G,) each joint's first row in the gathered q and v (LocalTree).
+        unbounded: (G,) bool: (cos θ, sin θ) in q.
         forward: (G, 12, 9): parent [ω, α, a] → [ω⁻, α⁻, a⁻ lin, y] in the joint frame before the
             joint's own motion (a⁻ = a⁻ lin + ω⁻ × y).
         body: (G, 15, 9): [ω, α, a] → [f lin, n lin, 0, g, h]: the body's inertial force
@@ -57,10 +58,16 @@ class JointGroup:
 
 @dataclass(frozen=True, eq=False)
 class LocalTree:
-    """The root's group first, every group after its parent's; ``mass`` [kg]."""
+    """The root's group first, every group after its parent's; ``mass`` [kg].
+
+    The groups' ``idx_q`` and ``idx_v`` index the rows ``q_rows`` of q and ``v_rows`` of v (the
+    free flyer's first): the rows the recursion reads, gathered once a chunk.
+    """
 
     groups: tuple[JointGroup, ...]
     mass: float
+    q_rows: np.ndarray
+    v_rows: np.ndarray
 
 
 def skew(x: np.ndarray) -> np.ndarray:
@@ -116,6 +123,12 @@ def _build(tree: KinematicTree) -> LocalTree:
             parents.append(key[0])
         where[j.id] = (g, len(members[g]))
         members[g].append(j)
+    q_rows, v_rows = list(range(7)), list(range(6))
+    row_q, row_v = {joints[0].id: 0}, {joints[0].id: 0}
+    for j in joints[1:]:
+        row_q[j.id], row_v[j.id] = len(q_rows), len(v_rows)
+        q_rows += [j.idx_q, j.idx_q + 1] if j.unbounded else [j.idx_q]
+        v_rows.append(j.idx_v)
     groups = []
     for g, js in enumerate(members):
         slots = np.array([where[j.parent][1] if g else 0 for j in js])
@@ -125,9 +138,9 @@ def _build(tree: KinematicTree) -> LocalTree:
         stack = [np.array(x) for x in zip(*parts, strict=True)]
         groups.append(JointGroup(
             parents[g], slice(int(slots[0]), int(slots[-1]) + 1) if consecutive else slots, js[0].kind,
-            np.array([j.idx_q for j in js]), np.array([j.idx_v for j in js]),
+            np.array([row_q[j.id] for j in js]), np.array([row_v[j.id] for j in js]),
             np.array([j.unbounded for j in js]), *stack))
-    return LocalTree(tuple(groups), tree.mass)
+    return LocalTree(tuple(groups), tree.mass, np.array(q_rows), np.array(v_rows))
 
 
 def _constants(j: TreeJoint, Q: np.ndarray, Qp: np.ndarray, subtree: float) -> tuple[np.ndarray, ...]:

@@ -9,20 +9,30 @@ mass summed from the leaves to the root, each moved to its parent's frame by one
 matrix product; at the root, the sum is turned into the world.
 
 Arrays are stacks over a group of joints and the samples of a chunk: (G, rows, N), a
-3-vector's component on the second-to-last axis (rows of N samples: contiguous). pinocchio's
-conventions for the free-flyer root: ``v[:6]`` and ``a[:6]`` are the spatial velocity and
-acceleration in the base frame.
+3-vector's component on the second-to-last axis (rows of N samples: contiguous). Every chunk
+has the same length (the last one overlaps the one before) and works in the same arrays
+(:class:`Work`, kept for the next call with the same tree and chunk length, one per thread):
+a fresh page of memory costs about 3.5 µs on the 2-core machines (its first touch), and the
+arrays of a 3072-sample chunk (10 MB for Talos) cost as much to touch as the arithmetic of two
+chunks. pinocchio's conventions for the free-flyer root: ``v[:6]`` and ``a[:6]`` are the
+spatial velocity and acceleration in the base frame.
 """
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 
 import numpy as np
 
-from hwpg_cli.dynamics.batched import chunks, quat_to_rotation, rotate
+from hwpg_cli.dynamics.batched import quat_to_rotation, rotate
 from hwpg_cli.dynamics.local_tree import JointGroup, LocalTree, is_prismatic, local_tree
 from hwpg_cli.dynamics.tree import KinematicTree
+
+#: samples per chunk: numpy's per-call cost stays small and every matrix product below 2¹⁹
+#: multiply-adds (at most 12·9·3072), under which OpenBLAS runs one thread (above it, two
+#: threads took 12 ms of CPU for a 50 µs product on the busy 2-core machine)
+CHUNK = 3072
 
 
 @dataclass(frozen=True, eq=False)
@@ -35,19 +45,65 @@ class MomentumRate:
     com: np.ndarray
 
 
-def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+def cross(a: np.ndarray, b: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """a × b of stacks of 3-vectors, the component on the second-to-last axis (they broadcast)."""
-    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
-    np.subtract(a[..., 1, :] * b[..., 2, :], a[..., 2, :] * b[..., 1, :], out=out[..., 0, :])
-    np.subtract(a[..., 2, :] * b[..., 0, :], a[..., 0, :] * b[..., 2, :], out=out[..., 1, :])
-    np.subtract(a[..., 0, :] * b[..., 1, :], a[..., 1, :] * b[..., 0, :], out=out[..., 2, :])
+    if out is None:
+        out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    for i, j, k in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
+        np.multiply(a[..., j, :], b[..., k, :], out=out[..., i, :])
+        out[..., i, :] -= a[..., k, :] * b[..., j, :]
     return out
 
 
-def _turn(x: np.ndarray, c: np.ndarray, s: np.ndarray, sign: float) -> None:
-    """Turn the vectors of x (…, 3, N) about z in place: sign −1 by Rz(θ)ᵀ, +1 by Rz(θ)."""
-    ex, ey = x[..., 0, :], x[..., 1, :]
-    sx, sy = s * ex, s * ey
+@dataclass(frozen=True, eq=False)
+class Work:
+    """The arrays of the recursion for chunks of N samples (every chunk overwrites them).
+
+    ``motion[g]`` (G, 12, N): the group's [ω, α, a] then a helper vector; ``total[g]`` (G, 9, N):
+    [f, n, s]; ``angle[g]`` (2, G, 1, N): cos θ, sin θ; scratch for the largest group: ``pair``
+    (2, G, 3, N), ``helper`` (G, 6, N), ``moved`` (G, 9, N); the chunk's rows of q, v and a.
+    """
+
+    motion: list[np.ndarray]
+    total: list[np.ndarray]
+    angle: list[np.ndarray]
+    pair: np.ndarray
+    helper: np.ndarray
+    moved: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+
+    @classmethod
+    def of(cls, tree: LocalTree, n: int) -> Work:
+        sizes = [len(g.idx_v) for g in tree.groups]
+        big = max(sizes)
+        return cls([np.empty((G, 12, n)) for G in sizes], [np.empty((G, 9, n)) for G in sizes],
+                   [np.empty((2, G, 1, n)) for G in sizes], np.empty((2, big, 3, n)), np.empty((big, 6, n)),
+                   np.empty((big, 9, n)), np.empty((len(tree.q_rows), n)), np.empty((len(tree.v_rows), n)),
+                   np.empty((len(tree.v_rows), n)))
+
+
+_KEPT = threading.local()
+
+
+def _work(tree: LocalTree, n: int) -> Work:
+    """The arrays of ``tree`` for chunks of ``n`` samples: the last call's again when it had the same
+    tree and length (a plan's two stages: their pages are touched once), per thread."""
+    kept = getattr(_KEPT, "work", None)
+    if kept is None or kept[0] is not tree or kept[1] != n:
+        kept = _KEPT.work = (tree, n, Work.of(tree, n))
+    return kept[2]
+
+
+def _turn(x: np.ndarray, c: np.ndarray, s: np.ndarray, sign: float, scratch: np.ndarray) -> None:
+    """Turn the vectors of x (G, k, 3, N) about z in place: sign −1 by Rz(θ)ᵀ, +1 by Rz(θ)
+    (``scratch`` (2, ≥ G, ≥ k, N) holds s·x and s·y)."""
+    G, k = x.shape[0], x.shape[1]
+    ex, ey = x[:, :, 0], x[:, :, 1]
+    sx, sy = scratch[0, :G, :k], scratch[1, :G, :k]
+    np.multiply(ex, s, out=sx)
+    np.multiply(ey, s, out=sy)
     ex *= c
     ey *= c
     if sign > 0:
@@ -58,86 +114,93 @@ def _turn(x: np.ndarray, c: np.ndarray, s: np.ndarray, sign: float) -> None:
         ey -= sx
 
 
-def _root(q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
-    """The base's [ω, α, a] (1, 9, N) in its frame: a = linear a + ω × linear v."""
-    x = np.empty((1, 3, 3, q.shape[1]))
-    x[0, 0], x[0, 1] = v[3:6], a[3:6]
-    np.add(a[:3], cross(v[3:6], v[:3]), out=x[0, 2])
-    return x.reshape(1, 9, -1)
+def _root(work: Work) -> None:
+    """The base's [ω, α, a] in its frame: a = linear a + ω × linear v."""
+    x = work.motion[0][0, :9].reshape(3, 3, -1)
+    v, a = work.v, work.a
+    x[0], x[1] = v[3:6], a[3:6]
+    cross(v[3:6], v[:3], out=x[2])
+    x[2] += a[:3]
 
 
-def _child(g: JointGroup, xp: np.ndarray, q: np.ndarray, v: np.ndarray, a: np.ndarray,
-           angle: tuple[np.ndarray, np.ndarray] | None) -> np.ndarray:
-    """The group's [ω, α, a] (G, 9, N) in the joints' frames from their parents' ``xp``."""
-    y = g.forward @ xp  # (G, 12, N): ω⁻, α⁻, a⁻ lin, y
-    yv = y.reshape(y.shape[0], 4, 3, -1)
-    yv[:, 2] += cross(yv[:, 0], yv[:, 3])
-    x = yv[:, :3]
-    w = x[:, 0]
-    qd, qdd = v[g.idx_v], a[g.idx_v]
-    if angle is None:  # prismatic, along z by d: a += α × d + ω × (ω × d) + 2 ω × ḋ + d̈
-        d = q[g.idx_q]
+def _child(i: int, g: JointGroup, xp: np.ndarray, work: Work) -> None:
+    """The group's [ω, α, a] in the joints' frames from their parents' ``xp`` (G', 9, N)."""
+    y = work.motion[i]
+    G = y.shape[0]
+    np.matmul(g.forward, xp, out=y)  # ω⁻, α⁻, a⁻ lin, helper
+    yv = y.reshape(G, 4, 3, -1)
+    yv[:, 2] += cross(yv[:, 0], yv[:, 3], out=work.pair[0, :G])
+    x, w = yv[:, :3], yv[:, 0]
+    qd, qdd = work.v[g.idx_v], work.a[g.idx_v]
+    if is_prismatic(g):  # along z by d: a += α × d + ω × (ω × d) + 2 ω × ḋ + d̈
+        d = work.q[g.idx_q]
         x[:, 2, 0] += (x[:, 1, 1] + w[:, 2] * w[:, 0]) * d + 2.0 * w[:, 1] * qd
         x[:, 2, 1] += (w[:, 2] * w[:, 1] - x[:, 1, 0]) * d - 2.0 * w[:, 0] * qd
         x[:, 2, 2] += qdd - (w[:, 0] * w[:, 0] + w[:, 1] * w[:, 1]) * d
-    else:
-        _turn(x, *angle, sign=-1.0)
-        x[:, 1, 0] += w[:, 1] * qd  # α += ω × e_z q̇ + e_z q̈ (ω before the joint's own rate)
-        x[:, 1, 1] -= w[:, 0] * qd
-        x[:, 1, 2] += qdd
-        w[:, 2] += qd
-    return y[:, :9]
+        return
+    c, s = work.angle[i]
+    _turn(x, c, s, -1.0, work.pair)
+    x[:, 1, 0] += w[:, 1] * qd  # α += ω × e_z q̇ + e_z q̈ (ω before the joint's own rate)
+    x[:, 1, 1] -= w[:, 0] * qd
+    x[:, 1, 2] += qdd
+    w[:, 2] += qd
 
 
-def _wrench(g: JointGroup, x: np.ndarray) -> np.ndarray:
-    """The bodies' [f, n, s] (G, 9, N) about the joint origins, in the joints' frames."""
-    y = g.body @ x  # (G, 15, N): f lin, n lin, 0, g, h
-    yv = y.reshape(y.shape[0], 5, 3, -1)
-    yv[:, :2] += cross(x.reshape(x.shape[0], 1, 3, 3, -1)[:, :, 0], yv[:, 3:])
-    yv[:, 2] = g.moment
-    return y[:, :9]
+def _wrench(i: int, g: JointGroup, work: Work) -> None:
+    """The bodies' [f, n, s] about the joint origins, in the joints' frames, into ``total[i]``."""
+    x, out = work.motion[i][:, :9], work.total[i]
+    G = out.shape[0]
+    np.matmul(g.body[:, :9], x, out=out)  # f lin, n lin, 0
+    gh = work.helper[:G]
+    np.matmul(g.body[:, 9:], x, out=gh)  # g, h: f = f lin + ω × g, n = n lin + ω × h
+    ov = out.reshape(G, 3, 3, -1)
+    ov[:, :2] += cross(x.reshape(G, 1, 3, 3, -1)[:, :, 0], gh.reshape(G, 2, 3, -1), out=work.pair[:, :G].swapaxes(0, 1))
+    ov[:, 2] = g.moment
 
 
-def _to_parent(g: JointGroup, w: np.ndarray, q: np.ndarray,
-               angle: tuple[np.ndarray, np.ndarray] | None) -> np.ndarray:
+def _to_parent(i: int, g: JointGroup, work: Work) -> np.ndarray:
     """[f, n, s] (G, 9, N) of the subtrees in their parents' frames, about the parents' origins
-    (``w`` is turned in place)."""
-    wv = w.reshape(w.shape[0], 3, 3, -1)
-    if angle is None:  # prismatic: first about the origin before the slide (n += d e_z × f, s += M d e_z)
-        d = q[g.idx_q]
+    (``total[i]`` is turned in place)."""
+    w = work.total[i]
+    G = w.shape[0]
+    wv = w.reshape(G, 3, 3, -1)
+    if is_prismatic(g):  # first about the origin before the slide (n += d e_z × f, s += M d e_z)
+        d = work.q[g.idx_q]
         wv[:, 1, 0] -= d * wv[:, 0, 1]
         wv[:, 1, 1] += d * wv[:, 0, 0]
         wv[:, 2, 2] += g.mass * d
     else:
-        _turn(wv, *angle, sign=1.0)
-    out = g.backward @ w
-    out.reshape(w.shape[0], 3, 3, -1)[:, 2] += g.offset
+        c, s = work.angle[i]
+        _turn(wv, c, s, 1.0, work.pair)
+    out = work.moved[:G]
+    np.matmul(g.backward, w, out=out)
+    out.reshape(G, 3, 3, -1)[:, 2] += g.offset
     return out
 
 
-def _angles(g: JointGroup, q: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-    """cos θ and sin θ (G, 1, N) of a revolute group; None for a prismatic one."""
-    if is_prismatic(g):
-        return None
-    th = q[g.idx_q]
+def _angles(i: int, g: JointGroup, work: Work) -> None:
+    """cos θ and sin θ of a revolute group into ``angle[i]``."""
+    th = work.q[g.idx_q]
     if g.unbounded.any():
         u = g.idx_q[g.unbounded]
-        th[g.unbounded] = np.arctan2(q[u + 1], q[u])
-    return np.cos(th)[:, None], np.sin(th)[:, None]
+        th[g.unbounded] = np.arctan2(work.q[u + 1], work.q[u])
+    np.cos(th, out=work.angle[i][0, :, 0])
+    np.sin(th, out=work.angle[i][1, :, 0])
 
 
-def _chunk(tree: LocalTree, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+def _chunk(tree: LocalTree, work: Work) -> np.ndarray:
     """[f, n, s] (9, N) of the whole body about the base origin, in the base frame."""
-    angles: list[tuple[np.ndarray, np.ndarray] | None] = [None]
-    motion = [_root(q, v, a)]
-    total = [_wrench(tree.groups[0], motion[0])]
-    for g in tree.groups[1:]:  # each body's wrench while its motion is in the cache
-        angles.append(_angles(g, q))
-        motion.append(_child(g, motion[g.parent][g.slot], q, v, a, angles[-1]))
-        total.append(_wrench(g, motion[-1]))
+    _root(work)
+    _wrench(0, tree.groups[0], work)
+    for i, g in enumerate(tree.groups[1:], 1):  # each body's wrench while its motion is in the cache
+        if not is_prismatic(g):
+            _angles(i, g, work)
+        _child(i, g, work.motion[g.parent][:, :9][g.slot], work)
+        _wrench(i, g, work)
+    total = work.total
     for i in range(len(tree.groups) - 1, 0, -1):
         g = tree.groups[i]
-        moved = _to_parent(g, total[i], q, angles[i])
+        moved = _to_parent(i, g, work)
         if total[g.parent].shape[0] == 1:
             total[g.parent] += moved.sum(axis=0)
         elif isinstance(g.slot, slice):
@@ -152,10 +215,14 @@ def momentum_rate(tree: KinematicTree, q: np.ndarray, v: np.ndarray, a: np.ndarr
     local = local_tree(tree)
     n = q.shape[0]
     force, torque, mc = np.empty((3, n)), np.empty((3, n)), np.empty((3, n))
-    for s in chunks(n):
-        qs, vs, as_ = (np.ascontiguousarray(x[s].T) for x in (q, v, a))
-        w = _chunk(local, qs, vs, as_).reshape(3, 3, -1)
-        R, p = quat_to_rotation(qs[3:7]), qs[:3]
+    size = max(1, min(n, CHUNK))
+    work = _work(local, size)
+    for start in range(0, n, size):
+        s = slice(min(start, n - size), min(start, n - size) + size)  # the last chunk ends at n
+        for x, rows, out in ((q, local.q_rows, work.q), (v, local.v_rows, work.v), (a, local.v_rows, work.a)):
+            np.take(x[s].T, rows, axis=0, out=out, mode="clip")  # (the rows exist: clip spares a buffer)
+        w = _chunk(local, work).reshape(3, 3, -1)
+        R, p = quat_to_rotation(work.q[3:7]), work.q[:3]
         force[:, s] = rotate(R, w[0])
         torque[:, s] = rotate(R, w[1]) + cross(p, force[:, s])
         mc[:, s] = rotate(R, w[2]) + tree.mass * p

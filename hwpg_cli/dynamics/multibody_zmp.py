@@ -32,9 +32,13 @@ def multibody_zmp(model, data, q: np.ndarray, v: np.ndarray, a: np.ndarray,
     q, v, a = (np.asarray(x, dtype=float) for x in (q, v, a))
     tree = frozen(kinematic_tree(model), q, v, a)
     rate = momentum_rate(tree, q, v, a)
-    f = rate.force.copy()
-    f[:, 2] += tree.mass * gravity
-    # moment about the origin of the inertial forces and of gravity (acting at the CoM)
-    n = rate.torque + np.cross(rate.com, np.array([0.0, 0.0, tree.mass * gravity]))
-    zmp = np.column_stack((-n[:, 1] / f[:, 2], n[:, 0] / f[:, 2]))
+    weight = tree.mass * gravity
+    fz = rate.force[:, 2] + weight
+    # moment about the origin of the inertial forces and of gravity (acting at the CoM): c × (0, 0, m g)
+    nx = rate.torque[:, 0] + rate.com[:, 1] * weight
+    ny = rate.torque[:, 1] - rate.com[:, 0] * weight
+    zmp = np.empty((q.shape[0], 2))
+    np.divide(ny, fz, out=zmp[:, 0])
+    np.negative(zmp[:, 0], out=zmp[:, 0])
+    np.divide(nx, fz, out=zmp[:, 1])
     return zmp, rate.com
