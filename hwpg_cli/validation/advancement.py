@@ -50,8 +50,9 @@ SHORT = 128
 PRUNE = 128
 #: samples of a pair's first window (then 4 times longer each), and the least
 WINDOW, LEAST = 256, 16
-#: the most samples between two evaluations of a separating-axis bound far above the level
-SPARSE = 64
+#: the most samples between two evaluations of a separating-axis bound far above the level,
+#: and the most stretches between them evaluated sample by sample before windows take over
+SPARSE, STRETCHES = 64, 8
 
 
 @dataclass
@@ -85,7 +86,9 @@ def separation(geo: PairGeometry, pair: int, pc: PairChunk, n: np.ndarray, j0: i
     ga, gb = geo.pairs[pair].tolist()
     sb, c = geo.support[gb], geo.centre[gb]
     h_a = float(geo.support[ga].along(n[:, None])[0])
-    i0, first = _sparse(sb, pc, n, c, h_a, j0, size, tau, margin)
+    i0, first, done = _sparse(sb, pc, n, c, h_a, j0, size, tau, margin)
+    if done:
+        return i0, first
     parts = [first]
     while i0 < size:
         i1 = min(size, i0 + width)
@@ -106,31 +109,47 @@ def _rest(pc: PairChunk, n: np.ndarray, c: np.ndarray, h_a: float, at) -> tuple[
 
 
 def _sparse(sb: Support, pc: PairChunk, n: np.ndarray, c: np.ndarray, h_a: float, j0: int, end: int,
-            tau: float, margin: float | None) -> tuple[int, np.ndarray]:
-    """The bound every few samples and, between them, less ``pc.speed`` a sample away from the
-    evaluated ones: the first sample from j0 it cannot keep above τ, and the bounds before it [m].
+            tau: float, margin: float | None) -> tuple[int, np.ndarray, bool]:
+    """The bound every few samples and, between them, less how far it can fall from the nearer
+    of them (``pc.climb``); the stretches where that is not enough get it at every sample.
 
-    The spacing is what the margin at j0 allows (at most ``SPARSE``); none (j0 itself) when the
-    margin is below two samples' motion.
+    Returns the first sample from j0 where the bound may be within τ (``end`` if none), the
+    bounds before it [m], and whether that sample is one (False: only evaluated so far). The
+    spacing is what the margin at j0 allows at the pair's largest speed over the span (at most
+    ``SPARSE``); none when that is below two samples.
     """
-    if end - j0 <= SHORT or (margin is not None and margin < 2.0 * pc.speed):
-        return j0, np.zeros(0)
+    assert pc.climb is not None
+    w = end - j0
+    if w <= SHORT:
+        return j0, np.zeros(0), False
+    fall = pc.climb[j0:end] - pc.climb[j0]
+    rate = float(np.diff(fall).max())  # the largest fall a sample [m]
+    if margin is not None and margin < 2.0 * rate:
+        return j0, np.zeros(0), False
     if margin is None:
         m, rest = _rest(pc, n, c, h_a, slice(j0, j0 + 1))
         margin = float(rest[0] - sb.centred_along(m)[0]) - tau
-    margin -= SLACK
-    step = int(min(margin / pc.speed, SPARSE)) if pc.speed > 0.0 else SPARSE
+    step = int(min((margin - SLACK) / rate, SPARSE)) if rate > 0.0 else SPARSE
     if step < 2:
-        return j0, np.zeros(0)
+        return j0, np.zeros(0), False
     m, rest = _rest(pc, n, c, h_a, slice(j0, end, step))
     at = rest - sb.centred_along(m)  # at j0, j0 + step, …
-    w = end - j0
-    off = np.arange(w) % step  # samples from the evaluated one before
-    after = np.append(at[1:], -np.inf)  # the next evaluated one (none after the last)
-    lower = np.maximum(np.repeat(at, step)[:w] - off * pc.speed, np.repeat(after, step)[:w] - (step - off) * pc.speed)
+    up, down = at + fall[::step], np.append((at - fall[::step])[1:], -np.inf)
+    lower = np.maximum(np.repeat(up, step)[:w] - fall, np.repeat(down, step)[:w] + fall)
     bad = np.flatnonzero(lower <= tau + SLACK)
-    reach = int(bad[0]) if bad.size else w
-    return j0 + reach, lower[:reach]
+    for _ in range(STRETCHES):  # the flagged stretches, sample by sample
+        if not bad.size:
+            return end, lower, True
+        r = int(bad[0])
+        r1 = min(w, (r // step + 1) * step)
+        m, rest = _rest(pc, n, c, h_a, slice(j0 + r, j0 + r1))
+        hit, exact = _window(sb, m, rest, tau)
+        if hit is not None:
+            return j0 + r + hit, np.concatenate([lower[:r], exact]), True
+        np.maximum(lower[r:r1], exact, out=lower[r:r1])
+        bad = bad[bad >= r1]
+    r = int(bad[0]) if bad.size else w
+    return j0 + r, lower[:r], not bad.size
 
 
 def _window(sb: Support, m: np.ndarray, rest: np.ndarray, tau: float) -> tuple[int | None, np.ndarray]:
@@ -290,7 +309,9 @@ def _advance_chunk(geo: PairGeometry, bounds: dict[int, PairChunk], lower: dict[
             else:
                 state.axes[p] = pc.Ra[:, :, k].T @ nw
                 # the bound along the measured axis is the distance at k, one sample's motion less at k + 1
-                reach = _separated(geo, p, pc, k + 1, tau, lower[p], state, dist - tau - pc.speed)
+                climb = pc.climb
+                fall = float(climb[k + 1] - climb[k]) if climb is not None and k + 1 < climb.shape[0] else 0.0
+                reach = _separated(geo, p, pc, k + 1, tau, lower[p], state, dist - tau - fall)
             j = _next(pc, reach)
             if j is not None:
                 heapq.heappush(heap, (j, p))

@@ -27,8 +27,8 @@ COARSE = 16
 class PairChunk:
     """A close pair over a chunk: a lower bound of its distance (N,) by the spheres [m], the
     samples it cannot rule out, the world placements of joints a and b ((3,3,N), (3,N);
-    views, not copies), and how fast a separating-axis bound of the pair can fall
-    (:meth:`Motion.speed`) [m per sample]."""
+    views, not copies), and how far a separating-axis bound of the pair can fall from the
+    first sample to each (:meth:`Motion.climb`; None when no sample is near) [m]."""
 
     sphere: np.ndarray
     near: np.ndarray
@@ -36,20 +36,21 @@ class PairChunk:
     pa: np.ndarray
     Rb: np.ndarray
     pb: np.ndarray
-    speed: float
+    climb: np.ndarray | None
 
 
 class Motion:
-    r"""How fast the joints move over a chunk [per sample]: ω the largest
-    :math:`\|R_{j+1} - R_j\|_2` of a joint's rotation, v the largest step of its origin from the
-    root's [m] (the motion the two bodies of a pair share does not bring them closer).
+    r"""How fast the joints move over a chunk, sample by sample: ω the step
+    :math:`\|R_{j+1} - R_j\|_2` of a joint's rotation, v the step of its origin from the root's [m]
+    (the motion the two bodies of a pair share does not bring them closer).
 
     A point x of B (:math:`x = R_b u + p_b`, :math:`|u| \le \rho_B`, :math:`|x - p_a| \le D`)
     moves in a's frame, :math:`R_a^T (x - p_a)`, by at most :math:`\omega_a D + \omega_b \rho_B +
-    v_a + v_b` a sample, and so does a separating-axis bound along an axis still in a's frame.
+    v_a + v_b` from one sample to the next, and so does a separating-axis bound along an axis
+    still in a's frame.
 
     Args:
-        frames: the chunk's placements; at: the samples the spheres are evaluated at (|d| is
+        frames: the chunk's placements; at: the samples the spheres are evaluated at (D is
             measured there, and bounded in between by the steps).
     """
 
@@ -57,36 +58,48 @@ class Motion:
         self.frames, self.at = frames, at
         self.root = min(frames.translation)
         self.gap = 0.5 * float(np.diff(at).max()) if at.shape[0] > 1 else 0.0
-        self._omega: dict[int, float] = {}
-        self._shift: dict[int, float] = {}
+        self._turns: dict[int, np.ndarray] = {}
+        self._moves: dict[int, np.ndarray] = {}
         self._origins: dict[int, np.ndarray] = {}
 
-    def omega(self, j: int) -> float:
-        if j not in self._omega:
+    def turns(self, j: int) -> np.ndarray:
+        """(N − 1,) the joint's rotation steps."""
+        if j not in self._turns:
             d = np.diff(self.frames.rotation[j], axis=2)
             d *= d
             # ‖R' − R‖₂ = 2 sin(θ/2) = ‖R' − R‖_F / √2 for two rotations θ apart (rounding aside)
-            self._omega[j] = float(np.sqrt(d.sum(axis=(0, 1)).max() / 2.0)) * (1.0 + 1e-9) if d.shape[2] else 0.0
-        return self._omega[j]
+            self._turns[j] = np.sqrt(d.sum(axis=(0, 1)) * (0.5 * (1.0 + 1e-9)))
+        return self._turns[j]
+
+    def moves(self, j: int) -> np.ndarray:
+        """(N − 1,) the steps of the joint's origin from the root's [m]."""
+        if j not in self._moves:
+            p = self.frames.translation
+            d = np.diff(p[j] - p[self.root], axis=1)
+            d *= d
+            self._moves[j] = np.sqrt(d[0] + d[1] + d[2])
+        return self._moves[j]
+
+    def omega(self, j: int) -> float:
+        t = self.turns(j)
+        return float(t.max()) if t.size else 0.0
 
     def shift(self, j: int) -> float:
-        if j not in self._shift:
-            p = self.frames.translation
-            self._shift[j] = _largest_step(p[j] - p[self.root]) if j != self.root else 0.0
-        return self._shift[j]
+        v = self.moves(j)
+        return float(v.max()) if v.size else 0.0
 
-    def _at(self, j: int) -> np.ndarray:
-        if j not in self._origins:
-            self._origins[j] = self.frames.translation[j][:, self.at]
-        return self._origins[j]
-
-    def speed(self, a: int, b: int, centre: np.ndarray, step: float, radius: float, rho: float) -> float:
-        """The bound for joints a and b and a geometry B on b: its bounding sphere's world
-        centre (3, K) at the samples ``at``, the centre's step from the root ``step`` [m], the
-        sphere's radius and the largest distance of a point of B from b's origin ``rho`` [m]."""
-        d = centre - self._at(a)
+    def climb(self, a: int, b: int, centre: np.ndarray, step: float, radius: float, rho: float) -> np.ndarray:
+        """(N,) how far a separating-axis bound of joints a and b and a geometry B on b can fall
+        from the chunk's first sample to each sample [m], cumulated: B's bounding sphere's world
+        centre (3, K) at the samples ``at`` and its step from the root ``step`` [m] give D, the
+        sphere's radius and ``rho``, the largest distance of a point of B from b's origin [m]."""
+        d = centre - self.frames.translation[a][:, self.at]
         reach = float(np.sqrt((d * d).sum(axis=0).max())) + self.gap * (step + self.shift(a)) + radius
-        return self.omega(a) * reach + self.omega(b) * rho + self.shift(a) + self.shift(b)
+        v = self.turns(a) * reach
+        v += self.turns(b) * rho
+        v += self.moves(a)
+        v += self.moves(b)
+        return np.concatenate([[0.0], np.cumsum(v)])
 
 
 def _largest_step(x: np.ndarray) -> float:
@@ -138,8 +151,8 @@ def chunk_bounds(geo: PairGeometry, frames: Frames, level: float) -> tuple[dict[
         ja, jb = int(geo.joint[a[i]]), int(geo.joint[b[i]])
         near = np.flatnonzero(bound <= level)
         g = int(b[i])
-        speed = motion.speed(ja, jb, cw[:, g], sigma[g], geo.radius[g], geo.extent[g]) if near.size else np.inf
-        out[i] = PairChunk(bound, near, R[ja], p[ja], R[jb], p[jb], speed)
+        climb = motion.climb(ja, jb, cw[:, g], sigma[g], geo.radius[g], geo.extent[g]) if near.size else None
+        out[i] = PairChunk(bound, near, R[ja], p[ja], R[jb], p[jb], climb)
     return out, float(others.min()) if others.size else np.inf
 
 
