@@ -219,8 +219,8 @@ def _pruned(sb: Support, m: np.ndarray) -> Support:
     return Support(sb.vertices[keep], sb.sphere, sb.disc, sb.axis, sb.centred[keep], sb.lipschitz)
 
 
-def advance(tree: KinematicTree, geo: PairGeometry, q: np.ndarray, measure, level: float, threshold: float
-            ) -> Measurements:
+def advance(tree: KinematicTree, geo: PairGeometry, q: np.ndarray, measure, level: float, threshold: float,
+            on_chunk=None) -> Measurements:
     """Measure the pair distances conservative advancement cannot rule out.
 
     Args:
@@ -229,6 +229,7 @@ def advance(tree: KinematicTree, geo: PairGeometry, q: np.ndarray, measure, leve
             first geometry's nearest point to the second's, world frame)`` at sample k.
         level: an upper bound of the smallest distance over the walk (measured beforehand) [m].
         threshold: the collision threshold [m].
+        on_chunk: ``on_chunk(samples, frames, tree)`` gets each chunk's placements (the frozen tree's).
     """
     n = q.shape[0]
     out = Measurements(np.full(n, np.inf), np.zeros(n, dtype=int), np.full(n, np.inf))
@@ -238,6 +239,8 @@ def advance(tree: KinematicTree, geo: PairGeometry, q: np.ndarray, measure, leve
     state = _State(set(), {}, {})
     for s in chunks(n, CHUNK):
         frames = placements(tree, np.ascontiguousarray(q[s].T))
+        if on_chunk is not None:
+            on_chunk(s, frames, tree)
         bounds, floor = chunk_bounds(geo, frames, tau)
         lower = {p: pc.sphere.copy() for p, pc in bounds.items()}  # each pair's lower bound [m]
         close = {p: pc for p, pc in bounds.items() if pc.near.size}

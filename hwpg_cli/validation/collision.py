@@ -25,7 +25,7 @@ import numpy as np
 from hwpg_cli.robot.robot_file import SIDES
 from hwpg_cli.validation.base import register_check
 from hwpg_cli.validation.collision_pairs import below, excluded_text, select_pairs
-from hwpg_cli.validation.context import CheckContext, ModelUnavailable
+from hwpg_cli.validation.context import CheckContext, KinematicsAccumulator, ModelUnavailable
 from hwpg_cli.validation.report import CheckResult
 
 NAME, TITLE = "self_collision", "no self-collision of the legs"
@@ -88,7 +88,7 @@ class CollisionModel:
         b = self.bounds(model, q, exhaustive, threshold)
         return np.where(b.exact, b.bound, np.nan), b.which, b.cost
 
-    def bounds(self, model, q: np.ndarray, exhaustive: bool, threshold: float) -> DistanceBounds:
+    def bounds(self, model, q: np.ndarray, exhaustive: bool, threshold: float, on_chunk=None) -> DistanceBounds:
         """A lower bound of the smallest pair distance at every sample, exact where flagged.
 
         ``exhaustive``: every pair at every sample (exact everywhere). Otherwise conservative
@@ -130,7 +130,7 @@ class CollisionModel:
             geo = self._pair_geometry = PairGeometry(self.pairs, self.sphere_joint, self.sphere_centre,
                                                      self.sphere_radius,
                                                      tuple(support_of(g) for g in gm.geometryObjects))
-        m = advance(kinematic_tree(model), geo, q, measure, self._level(model, data, gd, q), threshold)
+        m = advance(kinematic_tree(model), geo, q, measure, self._level(model, data, gd, q), threshold, on_chunk)
         exact = m.bound >= m.best  # the smallest measured distance is below every other pair's bound
         return DistanceBounds(np.where(exact, m.best, m.bound), exact, m.which, {
             "seconds": _time.perf_counter() - t0, "measured": m.count, "samples": m.samples, "level": m.level})
@@ -224,7 +224,10 @@ def check_self_collision(ctx: CheckContext) -> CheckResult:
         return CheckResult.skipped(NAME, TITLE, "the model ships no collision geometry on the legs")
     q = np.asarray(ctx["joints/q"], dtype=float)
     thr = ctx.thresholds.collision_distance
-    b = cm.bounds(robot.model, q, ctx.thresholds.collision_stride == 1, thr)
+    kin = None if ctx.has_kinematics() else KinematicsAccumulator(robot, q.shape[0])  # the same placements
+    b = cm.bounds(robot.model, q, ctx.thresholds.collision_stride == 1, thr, kin.add if kin else None)
+    if kin is not None and kin.filled == q.shape[0]:
+        ctx.keep_kinematics(kin.result())
     exact = np.where(b.exact, b.bound, np.inf)  # the minimum and every collision are measured exactly
     k = int(np.argmin(exact))
     worst = float(exact[k])

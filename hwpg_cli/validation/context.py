@@ -231,10 +231,16 @@ class CheckContext:
     def kinematics(self) -> Kinematics:
         """Forward kinematics of ``/joints/q`` for every sample (computed once)."""
         if "kinematics" not in self._cache:
-            kin = Kinematics.compute(self.robot(), np.asarray(self.data["joints/q"], float))
-            self.shared_costs[f"forward kinematics ({self.n} samples)"] = kin.seconds
-            self._cache["kinematics"] = kin
+            self.keep_kinematics(Kinematics.compute(self.robot(), np.asarray(self.data["joints/q"], float)))
         return self._cache["kinematics"]
+
+    def has_kinematics(self) -> bool:
+        return "kinematics" in self._cache
+
+    def keep_kinematics(self, kin: Kinematics) -> None:
+        """Keep ``kin`` (computed by a check that ran the forward kinematics anyway) for the others."""
+        self.shared_costs[f"forward kinematics ({self.n} samples)"] = kin.seconds
+        self._cache["kinematics"] = kin
 
 
 @dataclass(frozen=True, eq=False)
@@ -256,30 +262,58 @@ class Kinematics:
 
     @classmethod
     def compute(cls, robot, q: np.ndarray) -> Kinematics:
-        from hwpg_cli.dynamics.batched import chunks, joint_placement, placements, rotate_fixed, times_fixed
+        from hwpg_cli.dynamics.batched import chunks, placements
         from hwpg_cli.dynamics.tree import frozen, kinematic_tree
 
         t0 = time.perf_counter()
-        model = robot.model
-        n = q.shape[0]
-        frames = {s: model.frames[robot.legs[s].sole_frame_id] for s in SIDES}
-        parents = {s: int(model.parents[robot.legs[s].joint_ids[0]]) for s in SIDES}
-        sp = {s: np.empty((n, 3)) for s in SIDES}
-        sr = {s: np.empty((n, 3, 3)) for s in SIDES}
-        pp = {s: np.empty((n, 3)) for s in SIDES}
-        pr = {s: np.empty((n, 3, 3)) for s in SIDES}
         # forward kinematics batched over samples (dynamics/batched.py), the still joints welded
-        tree = frozen(kinematic_tree(model), q)
-        for c in chunks(n):
-            f = placements(tree, np.ascontiguousarray(q[c].T))
-            for s in SIDES:
-                R, p = joint_placement(f, tree, int(frames[s].parentJoint))
-                M = frames[s].placement
-                sr[s][c] = np.moveaxis(times_fixed(R, np.asarray(M.rotation)), 2, 0)
-                sp[s][c] = (rotate_fixed(R, np.asarray(M.translation)) + p).T
-                R, p = joint_placement(f, tree, parents[s])
-                pr[s][c], pp[s][c] = np.moveaxis(R, 2, 0), p.T
-        return cls(sp, sr, pp, pr, parents, time.perf_counter() - t0)
+        tree = frozen(kinematic_tree(robot.model), q)
+        out = KinematicsAccumulator(robot, q.shape[0])
+        for c in chunks(q.shape[0]):
+            out.add(c, placements(tree, np.ascontiguousarray(q[c].T)), tree)
+        return out.result(time.perf_counter() - t0)
+
+
+class KinematicsAccumulator:
+    """Builds :class:`Kinematics` from the placements of the joints, chunk by chunk (any check
+    that runs the batched forward kinematics of ``/joints/q`` can hand them on).
+
+    Args:
+        robot: the multibody robot; n: samples.
+    """
+
+    def __init__(self, robot, n: int):
+        model = robot.model
+        self.n, self.filled, self.seconds = n, 0, 0.0
+        self.frames = {s: model.frames[robot.legs[s].sole_frame_id] for s in SIDES}
+        self.parents = {s: int(model.parents[robot.legs[s].joint_ids[0]]) for s in SIDES}
+        self.sp = {s: np.empty((n, 3)) for s in SIDES}
+        self.sr = {s: np.empty((n, 3, 3)) for s in SIDES}
+        self.pp = {s: np.empty((n, 3)) for s in SIDES}
+        self.pr = {s: np.empty((n, 3, 3)) for s in SIDES}
+
+    def add(self, c: slice, f, tree) -> None:
+        """The placements ``f`` (:class:`~hwpg_cli.dynamics.batched.Frames`) of the samples ``c``,
+        from the :func:`~hwpg_cli.dynamics.tree.frozen` tree ``tree``."""
+        from hwpg_cli.dynamics.batched import joint_placement, rotate_fixed, times_fixed
+
+        t0 = time.perf_counter()
+        for s in SIDES:
+            R, p = joint_placement(f, tree, int(self.frames[s].parentJoint))
+            M = self.frames[s].placement
+            self.sr[s][c] = np.moveaxis(times_fixed(R, np.asarray(M.rotation)), 2, 0)
+            self.sp[s][c] = (rotate_fixed(R, np.asarray(M.translation)) + p).T
+            R, p = joint_placement(f, tree, self.parents[s])
+            self.pr[s][c], self.pp[s][c] = np.moveaxis(R, 2, 0), p.T
+        self.filled += c.stop - c.start
+        self.seconds += time.perf_counter() - t0
+
+    def result(self, seconds: float | None = None) -> Kinematics:
+        """The placements handed on; ``seconds``: what they cost [s] (default: what :meth:`add` did)."""
+        seconds = self.seconds if seconds is None else seconds
+        if self.filled != self.n:
+            raise ValueError(f"forward kinematics of {self.filled} samples of {self.n}")
+        return Kinematics(self.sp, self.sr, self.pp, self.pr, self.parents, seconds)
 
 
 @functools.lru_cache(maxsize=4)

@@ -18,6 +18,8 @@ from hwpg_cli.validation.zmp import zmp_source
 
 ORDER = ("zmp_support", "joint_limits", "joint_velocities", "stance_sliding", "foot_clearance", "feet_tracking",
          "leg_reach", "self_collision")
+#: checks run before the others (the report keeps ORDER)
+RUN_FIRST = ("self_collision",)
 
 
 def run_checks(data: Mapping[str, Any], attrs: Mapping[str, Any], robot=None, *,
@@ -50,8 +52,9 @@ def run_checks(data: Mapping[str, Any], attrs: Mapping[str, Any], robot=None, *,
         if unknown:
             raise KeyError(f"unknown checks: {', '.join(sorted(unknown))} (checks: {', '.join(names)})")
         names = [n for n in names if n in wanted]
-    results = []
-    for name in names:
+    results = {}
+    # the self-collision check first: its forward kinematics serve the feet and reach checks
+    for name in sorted(names, key=lambda n: n not in RUN_FIRST):
         check = CHECKS[name]
         t = time.perf_counter()
         shared = sum(ctx.shared_costs.values())
@@ -62,6 +65,6 @@ def run_checks(data: Mapping[str, Any], attrs: Mapping[str, Any], robot=None, *,
                             message=f"could not run: {type(exc).__name__}: {exc}")
         # a check's own cost, without the model loading and kinematics it triggered for all
         own = time.perf_counter() - t - (sum(ctx.shared_costs.values()) - shared)
-        results.append(dataclasses.replace(r, seconds=max(own, 0.0)))
-    return ValidationReport(tuple(results), zmp_source=zmp_source(ctx), seconds=time.perf_counter() - t0,
-                            shared_costs=dict(ctx.shared_costs))
+        results[name] = dataclasses.replace(r, seconds=max(own, 0.0))
+    return ValidationReport(tuple(results[n] for n in names), zmp_source=zmp_source(ctx),
+                            seconds=time.perf_counter() - t0, shared_costs=dict(ctx.shared_costs))
