@@ -192,3 +192,27 @@ def test_threads_keep_their_own_arrays():
         runs = list(pool.map(lambda i: multibody_zmp(model, None, *motions[i % 2])[0], range(6)))
     for i, zmp in enumerate(runs):
         np.testing.assert_array_equal(zmp, alone[i % 2])
+
+
+def test_the_stage_welds_the_joints_still_in_q_as_the_general_path_does():
+    # differentiated_zmp finds the still joints in q alone (their differences are exactly 0)
+    from hwpg_cli.dynamics.finite_differences import differentiate
+    from hwpg_cli.dynamics.multibody_zmp import differentiated_zmp
+
+    model = load_model(load_robot_spec("talos").urdf)
+    rng = np.random.default_rng(10)
+    step = np.zeros(model.nv)
+    qs = [pin.neutral(model)]
+    for _ in range(300):
+        step[:18] = rng.normal(scale=0.005, size=18)  # the base and the legs move, the rest is still
+        qs.append(pin.integrate(model, qs[-1], step))
+    q = np.array(qs)
+    q[:, 2] += 1.0
+    v, a, zmp, com = differentiated_zmp(model, q, 0.005)
+    v_ref, a_ref = differentiate(model, q, 0.005)
+    np.testing.assert_array_equal(v, v_ref)
+    np.testing.assert_array_equal(a, a_ref)
+    general = multibody_zmp(model, None, q, v, a)
+    np.testing.assert_array_equal(zmp, general[0])
+    np.testing.assert_array_equal(com, general[1])
+    np.testing.assert_allclose(zmp, pinocchio_zmp(model, q, v, a)[0], rtol=0, atol=1e-9)

@@ -169,11 +169,9 @@ def realization(steps: Footsteps, com: ComTrajectory, feet: FeetTrajectories,
 
 def multibody_zmp(robot: MultibodyRobot, posture: Posture, period: float) -> MultibodyMotion:
     """The velocities, accelerations, multibody ZMP and CoM of a realized motion (period [s])."""
-    from hwpg_cli.dynamics.finite_differences import differentiate
-    from hwpg_cli.dynamics.multibody_zmp import multibody_zmp as zmp_of
+    from hwpg_cli.dynamics.multibody_zmp import differentiated_zmp
 
-    v, a = differentiate(robot.model, posture.q, period)
-    zmp, com = zmp_of(robot.model, robot.data, posture.q, v, a)
+    v, a, zmp, com = differentiated_zmp(robot.model, posture.q, period)
     return MultibodyMotion(posture, v, a, zmp, com)
 
 

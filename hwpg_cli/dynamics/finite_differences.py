@@ -84,7 +84,7 @@ def differentiate(model, q: np.ndarray, period: float) -> tuple[np.ndarray, np.n
     n, nv = q.shape[0], model.nv
     if n < 3:
         return np.zeros((n, nv)), np.zeros((n, nv))
-    v, a = np.empty((n, nv)), np.empty((n, nv))
+    v, a = np.empty((2, n, nv))  # one block: numpy asks huge pages for >= 4 MB (fresh pages are dear)
     _central(root_log(*_root_rows(q)).T, v[:, :6], a[:, :6], period)
     for s in range(0, n - 2, _BLOCK):  # the joints' a block at a time (no (N, nv) temporary): rows s+1 … e−2
         e = min(n, s + _BLOCK + 2)

@@ -33,11 +33,12 @@ class JointGroup:
         idx_q, idx_v: (G,) each joint's first row in the gathered q and v (LocalTree).
         unbounded: (G,) bool: (cos θ, sin θ) in q.
         forward: (G, 12, 9): parent [ω, α, a] → [ω⁻, α⁻, a⁻ lin, y] in the joint frame before the
-            joint's own motion (a⁻ = a⁻ lin + ω⁻ × y).
-        body: (G, 15, 9): [ω, α, a] → [f lin, n lin, 0, g, h]: the body's inertial force
+            joint's own motion (a⁻ = a⁻ lin + ω⁻ × y); (G, 9, 9) when every joint origin of the group
+            is its parent's (y = 0).
+        body: (G, 12, 9): [ω, α, a] → [f lin, n lin, g, h]: the body's inertial force
             f = f lin + ω × g and moment about the joint origin n = n lin + ω × h.
         moment: (G, 3, 1) [kg·m]: the body's first moment m·c in the joint frame.
-        backward: (G, 9, 9): [f, n, s] in the frame before the joint's motion → the parent's frame.
+        backward: (G, 9, 9): [s, f, n] in the frame before the joint's motion → the parent's frame.
         offset: (G, 3, 1) [kg·m]: the first moment gained by the move to the parent (subtree mass ×
             joint origin); mass: (G, 1) subtree masses [kg].
     """
@@ -136,6 +137,8 @@ def _build(tree: KinematicTree) -> LocalTree:
         consecutive = len(members[parents[g]]) == 1 or bool(np.all(np.diff(slots) == 1))
         parts = [_constants(j, frames[j.id], frames.get(j.parent, np.eye(3)), mass[j.id]) for j in js]
         stack = [np.array(x) for x in zip(*parts, strict=True)]
+        if not stack[0][:, 9:].any():  # every origin on its parent's (t = 0): no helper vector
+            stack[0] = np.ascontiguousarray(stack[0][:, :9])
         groups.append(JointGroup(
             parents[g], slice(int(slots[0]), int(slots[-1]) + 1) if consecutive else slots, js[0].kind,
             np.array([row_q[j.id] for j in js]), np.array([row_v[j.id] for j in js]),
@@ -157,9 +160,9 @@ def _constants(j: TreeJoint, Q: np.ndarray, Qp: np.ndarray, subtree: float) -> t
     lever, inertia = Q.T @ j.lever, Q.T @ j.inertia @ Q
     I_O = inertia + j.mass * (lever @ lever * np.eye(3) - np.outer(lever, lever))
     ML = skew(j.mass * lever)
-    body = blocks([[0.0, -ML, j.mass], [0.0, I_O, ML], [0.0, 0.0, 0.0], [-ML, 0.0, 0.0], [I_O, 0.0, 0.0]])
-    # [f, n, s] → [A f, A n + t × A f, A s] (+ the subtree's mass × t)
-    backward = blocks([[A, 0.0, 0.0], [T @ A, A, 0.0], [0.0, 0.0, A]])
+    body = blocks([[0.0, -ML, j.mass], [0.0, I_O, ML], [-ML, 0.0, 0.0], [I_O, 0.0, 0.0]])
+    # [s, f, n] → [A s, A f, A n + t × A f] (+ the subtree's mass × t)
+    backward = blocks([[A, 0.0, 0.0], [0.0, A, 0.0], [0.0, T @ A, A]])
     return (forward, body, (j.mass * lever)[:, None], backward, (subtree * t)[:, None],
             np.array([subtree]))
 

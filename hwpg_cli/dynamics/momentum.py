@@ -59,29 +59,30 @@ def cross(a: np.ndarray, b: np.ndarray, out: np.ndarray | None = None) -> np.nda
 class Work:
     """The arrays of the recursion for chunks of N samples (every chunk overwrites them).
 
-    ``motion[g]`` (G, 12, N): the group's [ω, α, a] then a helper vector; ``total[g]`` (G, 9, N):
-    [f, n, s]; ``angle[g]`` (2, G, 1, N): cos θ, sin θ; scratch for the largest group: ``pair``
-    (2, G, 3, N), ``helper`` (G, 6, N), ``moved`` (G, 9, N); the chunk's rows of q, v and a.
+    ``motion[g]`` (G, 12, N): the group's [ω, α, a] then a helper vector; ``total[g]`` (G, 15, N):
+    [s, f, n] then the body's g and h; ``angle[g]`` (2, G, 1, N): cos θ, sin θ; scratch for the largest group: ``pair``
+    (2, G, 3, N) and ``moved`` (G, 9, N); the chunk's rows of q, v and a, and ``gather`` (N, rows).
     """
 
     motion: list[np.ndarray]
     total: list[np.ndarray]
     angle: list[np.ndarray]
     pair: np.ndarray
-    helper: np.ndarray
     moved: np.ndarray
     q: np.ndarray
     v: np.ndarray
     a: np.ndarray
+    gather: np.ndarray
 
     @classmethod
     def of(cls, tree: LocalTree, n: int) -> Work:
         sizes = [len(g.idx_v) for g in tree.groups]
         big = max(sizes)
-        return cls([np.empty((G, 12, n)) for G in sizes], [np.empty((G, 9, n)) for G in sizes],
-                   [np.empty((2, G, 1, n)) for G in sizes], np.empty((2, big, 3, n)), np.empty((big, 6, n)),
-                   np.empty((big, 9, n)), np.empty((len(tree.q_rows), n)), np.empty((len(tree.v_rows), n)),
-                   np.empty((len(tree.v_rows), n)))
+        rows_q, rows_v = len(tree.q_rows), len(tree.v_rows)
+        return cls([np.empty((G, 12, n)) for G in sizes], [np.empty((G, 15, n)) for G in sizes],
+                   [np.empty((2, G, 1, n)) for G in sizes], np.empty((2, big, 3, n)), np.empty((big, 9, n)),
+                   np.empty((rows_q, n)), np.empty((rows_v, n)), np.empty((rows_v, n)),
+                   np.empty((n, max(rows_q, rows_v))))
 
 
 _KEPT = threading.local()
@@ -127,9 +128,12 @@ def _child(i: int, g: JointGroup, xp: np.ndarray, work: Work) -> None:
     """The group's [ω, α, a] in the joints' frames from their parents' ``xp`` (G', 9, N)."""
     y = work.motion[i]
     G = y.shape[0]
-    np.matmul(g.forward, xp, out=y)  # ω⁻, α⁻, a⁻ lin, helper
     yv = y.reshape(G, 4, 3, -1)
-    yv[:, 2] += cross(yv[:, 0], yv[:, 3], out=work.pair[0, :G])
+    if g.forward.shape[1] == 9:  # the joint origins are the parents': no centripetal term
+        np.matmul(g.forward, xp, out=y[:, :9])
+    else:
+        np.matmul(g.forward, xp, out=y)  # ω⁻, α⁻, a⁻ lin, helper
+        yv[:, 2] += cross(yv[:, 0], yv[:, 3], out=work.pair[0, :G])
     x, w = yv[:, :3], yv[:, 0]
     qd, qdd = work.v[g.idx_v], work.a[g.idx_v]
     if is_prismatic(g):  # along z by d: a += α × d + ω × (ω × d) + 2 ω × ḋ + d̈
@@ -147,34 +151,32 @@ def _child(i: int, g: JointGroup, xp: np.ndarray, work: Work) -> None:
 
 
 def _wrench(i: int, g: JointGroup, work: Work) -> None:
-    """The bodies' [f, n, s] about the joint origins, in the joints' frames, into ``total[i]``."""
+    """The bodies' [s, f, n] about the joint origins, in the joints' frames, into ``total[i]``."""
     x, out = work.motion[i][:, :9], work.total[i]
     G = out.shape[0]
-    np.matmul(g.body[:, :9], x, out=out)  # f lin, n lin, 0
-    gh = work.helper[:G]
-    np.matmul(g.body[:, 9:], x, out=gh)  # g, h: f = f lin + ω × g, n = n lin + ω × h
-    ov = out.reshape(G, 3, 3, -1)
-    ov[:, :2] += cross(x.reshape(G, 1, 3, 3, -1)[:, :, 0], gh.reshape(G, 2, 3, -1), out=work.pair[:, :G].swapaxes(0, 1))
-    ov[:, 2] = g.moment
+    np.matmul(g.body, x, out=out[:, 3:])  # f lin, n lin, g, h: f = f lin + ω × g, n = n lin + ω × h
+    ov = out.reshape(G, 5, 3, -1)
+    ov[:, 1:3] += cross(x.reshape(G, 1, 3, 3, -1)[:, :, 0], ov[:, 3:], out=work.pair[:, :G].swapaxes(0, 1))
+    ov[:, 0] = g.moment
 
 
 def _to_parent(i: int, g: JointGroup, work: Work) -> np.ndarray:
-    """[f, n, s] (G, 9, N) of the subtrees in their parents' frames, about the parents' origins
+    """[s, f, n] (G, 9, N) of the subtrees in their parents' frames, about the parents' origins
     (``total[i]`` is turned in place)."""
-    w = work.total[i]
+    w = work.total[i][:, :9]
     G = w.shape[0]
     wv = w.reshape(G, 3, 3, -1)
     if is_prismatic(g):  # first about the origin before the slide (n += d e_z × f, s += M d e_z)
         d = work.q[g.idx_q]
-        wv[:, 1, 0] -= d * wv[:, 0, 1]
-        wv[:, 1, 1] += d * wv[:, 0, 0]
-        wv[:, 2, 2] += g.mass * d
+        wv[:, 2, 0] -= d * wv[:, 1, 1]
+        wv[:, 2, 1] += d * wv[:, 1, 0]
+        wv[:, 0, 2] += g.mass * d
     else:
         c, s = work.angle[i]
         _turn(wv, c, s, 1.0, work.pair)
     out = work.moved[:G]
     np.matmul(g.backward, w, out=out)
-    out.reshape(G, 3, 3, -1)[:, 2] += g.offset
+    out[:, :3] += g.offset
     return out
 
 
@@ -189,7 +191,7 @@ def _angles(i: int, g: JointGroup, work: Work) -> None:
 
 
 def _chunk(tree: LocalTree, work: Work) -> np.ndarray:
-    """[f, n, s] (9, N) of the whole body about the base origin, in the base frame."""
+    """[s, f, n] (9, N) of the whole body about the base origin, in the base frame."""
     _root(work)
     _wrench(0, tree.groups[0], work)
     for i, g in enumerate(tree.groups[1:], 1):  # each body's wrench while its motion is in the cache
@@ -197,33 +199,34 @@ def _chunk(tree: LocalTree, work: Work) -> np.ndarray:
             _angles(i, g, work)
         _child(i, g, work.motion[g.parent][:, :9][g.slot], work)
         _wrench(i, g, work)
-    total = work.total
     for i in range(len(tree.groups) - 1, 0, -1):
         g = tree.groups[i]
-        moved = _to_parent(i, g, work)
-        if total[g.parent].shape[0] == 1:
-            total[g.parent] += moved.sum(axis=0)
+        moved, total = _to_parent(i, g, work), work.total[g.parent][:, :9]
+        if total.shape[0] == 1:
+            total += moved.sum(axis=0)
         elif isinstance(g.slot, slice):
-            total[g.parent][g.slot] += moved
+            total[g.slot] += moved
         else:
-            np.add.at(total[g.parent], g.slot, moved)
-    return total[0][0]
+            np.add.at(total, g.slot, moved)
+    return work.total[0][0, :9]
 
 
 def momentum_rate(tree: KinematicTree, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> MomentumRate:
     """The rate of the momentum of the motion (q, v, a) ((N, nq), (N, nv), (N, nv)), gravity excluded."""
     local = local_tree(tree)
     n = q.shape[0]
-    force, torque, mc = np.empty((3, n)), np.empty((3, n)), np.empty((3, n))
+    force, torque, mc = np.empty((3, 3, n))
     size = max(1, min(n, CHUNK))
     work = _work(local, size)
     for start in range(0, n, size):
         s = slice(min(start, n - size), min(start, n - size) + size)  # the last chunk ends at n
         for x, rows, out in ((q, local.q_rows, work.q), (v, local.v_rows, work.v), (a, local.v_rows, work.a)):
-            np.take(x[s].T, rows, axis=0, out=out, mode="clip")  # (the rows exist: clip spares a buffer)
-        w = _chunk(local, work).reshape(3, 3, -1)
+            # sample by sample (each sample's row read once), then turned: a third cheaper than row by row
+            np.take(x[s], rows, axis=1, out=work.gather[:, :len(rows)], mode="clip")  # clip: no buffer
+            np.copyto(out, work.gather[:, :len(rows)].T)
+        w = _chunk(local, work).reshape(3, 3, -1)  # s, f, n
         R, p = quat_to_rotation(work.q[3:7]), work.q[:3]
-        force[:, s] = rotate(R, w[0])
-        torque[:, s] = rotate(R, w[1]) + cross(p, force[:, s])
-        mc[:, s] = rotate(R, w[2]) + tree.mass * p
+        force[:, s] = rotate(R, w[1])
+        torque[:, s] = rotate(R, w[2]) + cross(p, force[:, s])
+        mc[:, s] = rotate(R, w[0]) + tree.mass * p
     return MomentumRate(force.T, torque.T, mc.T / tree.mass)

@@ -14,8 +14,9 @@ from __future__ import annotations
 import numpy as np
 
 from hwpg_cli.core.physics import GRAVITY
+from hwpg_cli.dynamics.finite_differences import differentiate
 from hwpg_cli.dynamics.momentum import momentum_rate
-from hwpg_cli.dynamics.tree import frozen, kinematic_tree
+from hwpg_cli.dynamics.tree import KinematicTree, frozen, kinematic_tree
 
 
 def multibody_zmp(model, data, q: np.ndarray, v: np.ndarray, a: np.ndarray,
@@ -30,7 +31,20 @@ def multibody_zmp(model, data, q: np.ndarray, v: np.ndarray, a: np.ndarray,
         zmp (N, 2) [m] in the world; com (N, 3) [m].
     """
     q, v, a = (np.asarray(x, dtype=float) for x in (q, v, a))
-    tree = frozen(kinematic_tree(model), q, v, a)
+    return _zmp(frozen(kinematic_tree(model), q, v, a), q, v, a, gravity)
+
+
+def differentiated_zmp(model, q: np.ndarray, period: float, gravity: float = GRAVITY
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """v, a (finite differences of q sampled every ``period`` [s]), ZMP and CoM of every sample:
+    :func:`multibody_zmp` of them, the still joints found in q alone (their differences are 0)."""
+    q = np.asarray(q, dtype=float)
+    v, a = differentiate(model, q, period)
+    return (v, a, *_zmp(frozen(kinematic_tree(model), q), q, v, a, gravity))
+
+
+def _zmp(tree: KinematicTree, q: np.ndarray, v: np.ndarray, a: np.ndarray, gravity: float
+         ) -> tuple[np.ndarray, np.ndarray]:
     rate = momentum_rate(tree, q, v, a)
     weight = tree.mass * gravity
     fz = rate.force[:, 2] + weight
