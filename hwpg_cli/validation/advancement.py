@@ -45,7 +45,7 @@ ANCHOR = 8
 #: samples per batch of exact supports
 EXACT = 64
 #: windows of at most this many samples get the exact support at every sample
-SHORT = 128
+SHORT = 256
 #: supports of more vertices than this are pruned to the vertices a window's directions can reach
 PRUNE = 128
 #: samples of a pair's first window (then 4 times longer each), and the least
@@ -118,14 +118,13 @@ def _sparse(sb: Support, pc: PairChunk, n: np.ndarray, c: np.ndarray, h_a: float
     spacing is what the margin at j0 allows at the pair's largest speed over the span (at most
     ``SPARSE``); none when that is below two samples.
     """
-    assert pc.climb is not None
+    climb = pc.climb
+    assert climb is not None
     w = end - j0
-    if w <= SHORT:
-        return j0, np.zeros(0), False
-    fall = pc.climb[j0:end] - pc.climb[j0]
+    if w <= SHORT or (margin is not None and margin < float(climb[j0 + 2] - climb[j0])):
+        return j0, np.zeros(0), False  # a short span, or a bound that two samples' motion can take to τ
+    fall = climb[j0:end] - climb[j0]
     rate = float(np.diff(fall).max())  # the largest fall a sample [m]
-    if margin is not None and margin < 2.0 * rate:
-        return j0, np.zeros(0), False
     if margin is None:
         m, rest = _rest(pc, n, c, h_a, slice(j0, j0 + 1))
         margin = float(rest[0] - sb.centred_along(m)[0]) - tau

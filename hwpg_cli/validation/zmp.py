@@ -44,7 +44,7 @@ def support_margins(ctx: CheckContext, zmps: list[np.ndarray]) -> list[np.ndarra
     out = [np.full(ctx.n, np.nan) for _ in zmps]
     starts = np.flatnonzero(_changes(corners, mask))
     ends = np.append(starts[1:], ctx.n)
-    hulls = {i: _hull(corners[a][mask[a]]) for i, a in enumerate(starts) if mask[a].any()}
+    hulls = _hulls(corners[starts], mask[starts])
     polygons = [i for i, h in hulls.items() if h.shape[0] >= 3]
     for i, h in hulls.items():  # a point or a segment (no inside): rare, phase by phase
         if h.shape[0] < 3:
@@ -71,17 +71,21 @@ def _changes(corners: np.ndarray, mask: np.ndarray) -> np.ndarray:
     return change
 
 
-def _hull(points: np.ndarray) -> np.ndarray:
-    """The convex hull of a support phase's points: four points turning left at every corner
-    (one sole's rectangle) are their own hull, in the same counter-clockwise order (the same
-    edges as :func:`convex_hull`'s, which rounds the points alike)."""
-    if points.shape[0] == 4:
-        pts = np.round(points, HULL_DECIMALS)
-        E = pts[_NEXT] - pts
-        F = E[_NEXT]
-        if (E[:, 0] * F[:, 1] - E[:, 1] * F[:, 0] > HULL_TOLERANCE).all():
-            return pts
-    return convex_hull(points)
+def _hulls(corners: np.ndarray, mask: np.ndarray) -> dict[int, np.ndarray]:
+    """The convex hull of each support phase's points (phase → hull, phases with points only):
+    four points turning left at every corner (one sole's rectangle) are their own hull, in the
+    same counter-clockwise order (the same edges as :func:`convex_hull`'s, which rounds the
+    points alike), tested for all such phases at once; the others go through :func:`convex_hull`."""
+    four = np.flatnonzero(mask.sum(axis=1) == 4)
+    pts = np.round(corners[four][mask[four]].reshape(-1, 4, 2), HULL_DECIMALS)
+    E = pts[:, _NEXT] - pts
+    F = E[:, _NEXT]
+    turns = (E[..., 0] * F[..., 1] - E[..., 1] * F[..., 0] > HULL_TOLERANCE).all(axis=1)
+    out = {int(i): p for i, p, ok in zip(four, pts, turns) if ok}
+    for i in np.flatnonzero(mask.any(axis=1)).tolist():
+        if i not in out:
+            out[i] = convex_hull(corners[i][mask[i]])
+    return dict(sorted(out.items()))
 
 
 _NEXT = np.array([1, 2, 3, 0])  # the next corner of a quadrilateral (np.roll by −1, without its cost)
