@@ -56,6 +56,8 @@ def _contents(n: int) -> tuple[dict, dict[str, Dataset], dict]:
         "pbw/polygons": Dataset(rng.random((40, 8, 2)), "m", "world"),
         "step_over/search": Dataset(np.zeros((0, 3)), "m, m, ", ""),
         "joints/limits/lower": Dataset(-np.ones(32), "rad", ""),
+        "simulation/complex": Dataset(np.exp(1j * t), "", ""),  # not stored by hwpg's chunks: HDF5's pipeline
+        "step_over/labels": Dataset(np.array([b"lead", b"trail"]), "", ""),
     }
     groups = {"footsteps": {"sole_xmin": -0.1, "sole_xmax": 0.13},
               "joints": {"joint_names": ["root_joint", "a", "b"], "legs": '{"left": ["a"]}'},

@@ -59,7 +59,8 @@ def create_dataset(parent: Any, name: str, values: np.ndarray) -> Any:
     from h5py import h5d, h5p, h5s, h5t
 
     opts = storage_options(values)
-    if opts and values.dtype.kind not in "biuf":  # strings and compounds: HDF5's own filter pipeline
+    if values.dtype.kind not in "biuf" or values.dtype.itemsize not in (1, 2, 4, 8):
+        # strings, compounds, long doubles: h5py's types and HDF5's own filter pipeline
         return parent.create_dataset(name, data=values, **opts).id
     dcpl = h5p.create(h5p.DATASET_CREATE)
     if opts:
@@ -84,7 +85,7 @@ def write_chunks(dset: Any, values: np.ndarray, chunks: tuple[int, ...]) -> None
         return
     rows, n = chunks[0], values.shape[0]
     flat = np.ascontiguousarray(values).reshape(n, -1)
-    offsets = [tuple(int(i) for i in np.unravel_index(j, values.shape[1:])) for j in range(flat.shape[1])]
+    offsets = list(np.ndindex(*values.shape[1:]))  # each column's index, in the order of ``flat``
     for start in range(0, n, rows):
         block = flat[start:start + rows]
         if block.shape[0] < rows:  # an edge chunk is stored whole; HDF5 never reads its rows past the end
@@ -106,7 +107,8 @@ def column_chunks(block: np.ndarray) -> list[bytes]:
     out = [_constant_chunk(bits[j, :1].tobytes(), rows) if still[j] else b"" for j in range(len(still))]
     moving = np.flatnonzero(~still)
     if moving.size:
-        values = columns[moving].view(np.uint8).reshape(moving.size, rows, size)
+        values = (columns if moving.size == len(still) else columns[moving]).view(np.uint8)
+        values = values.reshape(moving.size, rows, size)
         planes = np.ascontiguousarray(values.transpose(0, 2, 1))
         for j, plane in zip(moving, planes):
             out[j] = isal_zlib.compress(plane.data, LEVEL)
