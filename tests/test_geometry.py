@@ -196,11 +196,25 @@ def test_yaw_pitch_quaternions_and_rotate():
     assert rotate(q[:, None, :], np.ones((100, 4, 3))).shape == (100, 4, 3)
 
 
-def test_rotations_import_scipy_spatial_only_when_used():
+def test_rotations_import_scipy_spatial_only_for_euler_angles():
     code = ("import sys, hwpg_cli.geometry.rotations as r; a = 'scipy.spatial' in sys.modules; "
-            "r.rpy_to_matrix((0, 0, 1)); print(a, 'scipy.spatial' in sys.modules)")
+            "R = r.rpy_to_matrix((0, 0, 1)); r.matrix_to_quat(r.quat_to_matrix(r.rpy_to_quat((1, 2, 3)))); "
+            "b = 'scipy.spatial' in sys.modules; r.matrix_to_rpy(R); print(a, b, 'scipy.spatial' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
-    assert out == ["False", "True"]
+    assert out == ["False", "False", "True"]
+
+
+def test_a_plan_and_its_validation_never_import_scipy_spatial(tmp_path):
+    """Its import costs 0.12-0.37 s of CPU a process: a plan (validated) needs no Euler angles."""
+    script = tmp_path / "walk.txt"
+    script.write_text(":stepseq 0.0 -0.085 0.0 0.2 0.17 0.0 0.0 -0.17 0.0\n")
+    code = ("import sys; from hwpg_cli.cli.main import main\n"
+            f"try:\n    main(['plan', {str(script)!r}, '-o', {str(tmp_path / 'w.h5')!r}, '-q'])\n"
+            "except SystemExit as e:\n    assert not e.code, e.code\n"
+            "print(sorted(m for m in sys.modules if m.startswith('scipy.spatial')))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split("\n")[-2] == "[]"
 
 
 def test_no_second_hull_or_quaternion_formula_outside_the_geometry_module():
@@ -234,3 +248,36 @@ def test_samples_last_fast_paths_equal_scipys_to_rounding():
     assert np.array_equal(matrix_last_to_quat(got), matrix_to_quat(np.moveaxis(got, -1, 0)))
     # one angle: (3, 3) with no sample axis, as the angle's shape
     assert np.allclose(yaw_pitch_to_matrix_last(0.3, 0.2), pin.rpy.rpyToMatrix(0.0, 0.2, 0.3), atol=1e-15)
+
+
+@pytest.mark.parametrize("n", [1, 10, 5000])  # scipy's per-sample and vectorised paths
+def test_yaw_pitch_quaternions_written_out_are_scipys_numbers(n):
+    from scipy.spatial.transform import Rotation
+
+    yaw, pitch = RNG.uniform(-7, 7, n), RNG.uniform(-1.6, 1.6, n)
+    pitch[: n // 3] = 0.0  # flat feet
+    ref = Rotation.from_euler("xyz", np.column_stack((np.zeros(n), pitch, yaw))).as_quat()
+    assert np.array_equal(yaw_pitch_to_quat(yaw, pitch), ref)
+    assert np.array_equal(yaw_to_quat(yaw), Rotation.from_euler("z", yaw[:, None]).as_quat())
+
+
+def test_written_out_conversions_are_scipys_to_rounding():
+    from scipy.spatial.transform import Rotation
+
+    q = RNG.normal(size=(3000, 4)) * RNG.uniform(0.1, 10.0, (3000, 1))  # not normalised
+    ref = Rotation.from_quat(q)
+    assert np.abs(quat_to_matrix(q) - ref.as_matrix()).max() < 1e-15
+    R = ref.as_matrix()
+    # half turns (w = 0) and axis-aligned ones: the canonical sign's ties
+    R[:12] = Rotation.from_rotvec(np.pi * np.array([[1, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 0], [0, -1, 1],
+                                                    [1, -1, 1], [-1, 0, 0], [0, 0, -1], [0, 0, 0], [0, 0, 0],
+                                                    [1, 0, 1], [-1, -1, -1]]) / np.array(
+        [1, 1, 1, 2**0.5, 2**0.5, 3**0.5, 1, 1, 1, 1, 2**0.5, 3**0.5])[:, None]).as_matrix()
+    got, want = matrix_to_quat(R), Rotation.from_matrix(R, assume_valid=True).as_quat(canonical=True)
+    assert np.abs(got - want).max() < 1e-15
+    rpy = RNG.uniform(-7, 7, (3000, 3))
+    assert np.abs(rpy_to_quat(rpy) - Rotation.from_euler("xyz", rpy).as_quat()).max() < 1e-15
+    assert np.abs(rpy_to_matrix(rpy) - Rotation.from_euler("xyz", rpy).as_matrix()).max() < 1e-15
+    assert quat_to_matrix([0.0, 0.0, 0.0, 2.0]).shape == (3, 3) and matrix_to_quat(np.eye(3)).shape == (4,)
+    with pytest.raises(ValueError):
+        quat_to_matrix([[0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 0.0, 0.0]])

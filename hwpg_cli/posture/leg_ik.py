@@ -205,13 +205,8 @@ def solve_leg_ik(
     return solve_leg_ik_last(geom, vectors(base_pos), rotations(base_rot), vectors(sole_pos), rotations(sole_rot))
 
 
-def solve_leg_ik_last(
-    geom: LegGeometry,
-    base_pos: np.ndarray,
-    base_rot: np.ndarray,
-    sole_pos: np.ndarray,
-    sole_rot: np.ndarray,
-) -> LegIKResult:
+def solve_leg_ik_last(geom: LegGeometry, base_pos: np.ndarray, base_rot: np.ndarray, sole_pos: np.ndarray,
+                      sole_rot: np.ndarray) -> LegIKResult:
     """:func:`solve_leg_ik` with the poses samples last: (3, N) [m] and (3, 3, N) (N may be 1 for one
     pose), the layout of :mod:`hwpg_cli.dynamics.batched`: every product written out on rows of N
     samples, several times cheaper than numpy's batched 3 x 3 products."""
