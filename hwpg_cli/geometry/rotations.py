@@ -20,6 +20,7 @@ equal to scipy's to rounding (a test).
 from __future__ import annotations
 
 import warnings
+from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -89,18 +90,29 @@ def matrix_to_quat(matrix: npt.ArrayLike) -> np.ndarray:
     m = np.asarray(matrix, dtype=float)
     if m.shape[-2:] != (3, 3):
         raise ValueError(f"expected a stack of 3 x 3 matrices, got shape {m.shape}")
-    d0, d1, d2 = m[..., 0, 0], m[..., 1, 1], m[..., 2, 2]
+    return np.stack(_shepperd(lambda i, j: m[..., i, j]), axis=-1)
+
+
+def _shepperd(m: Callable[[int, int], np.ndarray]) -> list[np.ndarray]:
+    """The canonical unit quaternion's (x, y, z, w) of the rotations whose entry (i, j) is ``m(i, j)``."""
+    d0, d1, d2 = m(0, 0), m(1, 1), m(2, 2)
     tr = d0 + d1 + d2
-    choice = np.argmax(np.stack([d0, d1, d2, tr]), axis=0)
-    s10, s20, s21 = m[..., 1, 0] + m[..., 0, 1], m[..., 2, 0] + m[..., 0, 2], m[..., 2, 1] + m[..., 1, 2]
-    a21, a02, a10 = m[..., 2, 1] - m[..., 1, 2], m[..., 0, 2] - m[..., 2, 0], m[..., 1, 0] - m[..., 0, 1]
+    best = np.maximum(np.maximum(d0, d1), np.maximum(d2, tr))
+    first = [d0 == best]  # the first largest of d0, d1, d2, tr chooses the case
+    first.append((d1 == best) & ~first[0])
+    first.append((d2 == best) & ~(first[0] | first[1]))
+    s10, s20, s21 = m(1, 0) + m(0, 1), m(2, 0) + m(0, 2), m(2, 1) + m(1, 2)
+    a21, a02, a10 = m(2, 1) - m(1, 2), m(0, 2) - m(2, 0), m(1, 0) - m(0, 1)
     cases = [(1 - tr + 2 * d0, s10, s20, a21), (s10, 1 - tr + 2 * d1, s21, a02),
-             (s20, s21, 1 - tr + 2 * d2, a10), (a21, a02, a10, 1 + tr)]
-    q = np.stack([np.choose(choice, [c[k] for c in cases]) for k in range(4)], axis=-1)
-    q /= np.sqrt(np.einsum("...i,...i->...", q, q))[..., None]
-    x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+             (s20, s21, 1 - tr + 2 * d2, a10)]
+    x, y, z, w = a21, a02, a10, 1 + tr  # the trace's case
+    for mask, (cx, cy, cz, cw) in zip(first, cases):
+        if mask.any():
+            x, y, z, w = np.where(mask, cx, x), np.where(mask, cy, y), np.where(mask, cz, z), np.where(mask, cw, w)
+    norm = np.sqrt(x * x + y * y + z * z + w * w)
     flip = (w < 0) | ((w == 0) & ((x < 0) | ((x == 0) & ((y < 0) | ((y == 0) & (z < 0))))))
-    return np.where(flip[..., None], -q, q)
+    scale = np.where(flip, -1.0, 1.0) / norm
+    return [x * scale, y * scale, z * scale, w * scale]
 
 
 def _rpy_quat(rpy: npt.ArrayLike) -> tuple[np.ndarray, ...]:
@@ -198,4 +210,4 @@ def yaw_pitch_to_matrix_last(yaw: npt.ArrayLike, pitch: npt.ArrayLike | None = N
 
 def matrix_last_to_quat(matrix: np.ndarray) -> np.ndarray:
     """(N, 4) quaternions of (3, 3, N) rotations, samples last (as :func:`matrix_to_quat`)."""
-    return matrix_to_quat(np.moveaxis(matrix, -1, 0))
+    return np.stack(_shepperd(lambda i, j: matrix[i, j]), axis=-1)
