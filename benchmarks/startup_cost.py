@@ -26,9 +26,10 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 ONE_STEP = ":stepseq 0.0 -0.085 0.0 0.0 0.17 0.0\n"
-#: the imports measured one after the other (the first import of a package pays for what it pulls in)
-IMPORTS = ("numpy", "pinocchio", "click", "h5py", "scipy.linalg", "scipy.spatial.transform", "hwpg_cli.pipeline",
-           "hwpg_cli.planning", "hwpg_cli.validation")
+#: the imports measured one after the other (the first import of a package pays for what it pulls in);
+#: scipy.linalg is the preview gains' solve_discrete_are (com/preview.py), the plan's only scipy
+IMPORTS = ("numpy", "pinocchio", "click", "h5py", "scipy.linalg", "hwpg_cli.pipeline", "hwpg_cli.planning",
+           "hwpg_cli.validation")
 SPLIT = """
 import importlib, json, sys, time
 t0 = time.process_time()
