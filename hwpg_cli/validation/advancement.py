@@ -39,7 +39,7 @@ from hwpg_cli.validation.sweep import PairChunk, chunk_bounds
 #: GJK's tolerance (1e-6 m) on the measured distance the level comes from
 SLACK = 1e-5
 #: samples per chunk of the vectorised bounds
-CHUNK = 8192
+CHUNK = 16384
 #: a flagged stretch of a window gets the exact support every ANCHOR samples
 ANCHOR = 8
 #: samples per batch of exact supports
@@ -53,6 +53,8 @@ WINDOW, LEAST = 256, 16
 #: the most samples between two evaluations of a separating-axis bound far above the level,
 #: and the most stretches between them evaluated sample by sample before windows take over
 SPARSE, STRETCHES = 64, 8
+#: the least spacing worth a sparse pass
+SPARSEST = 6
 
 
 @dataclass
@@ -116,7 +118,7 @@ def _sparse(sb: Support, pc: PairChunk, n: np.ndarray, c: np.ndarray, h_a: float
     Returns the first sample from j0 where the bound may be within τ (``end`` if none), the
     bounds before it [m], and whether that sample is one (False: only evaluated so far). The
     spacing is what the margin at j0 allows at the pair's largest speed over the span (at most
-    ``SPARSE``); none when that is below two samples.
+    ``SPARSE``); none when that is below ``SPARSEST`` samples.
     """
     climb = pc.climb
     assert climb is not None
@@ -128,8 +130,9 @@ def _sparse(sb: Support, pc: PairChunk, n: np.ndarray, c: np.ndarray, h_a: float
     if margin is None:
         m, rest = _rest(pc, n, c, h_a, slice(j0, j0 + 1))
         margin = float(rest[0] - sb.centred_along(m)[0]) - tau
-    step = int(min((margin - SLACK) / rate, SPARSE)) if rate > 0.0 else SPARSE
-    if step < 2:
+    # a sample is at most step / 2 from an evaluated one: room for the margin to shrink by a fifth
+    step = int(min(1.6 * (margin - SLACK) / rate, SPARSE)) if rate > 0.0 else SPARSE
+    if step < SPARSEST:  # hardly sparser than windows, whose Lipschitz bound needs no vertex a sample
         return j0, np.zeros(0), False
     m, rest = _rest(pc, n, c, h_a, slice(j0, end, step))
     at = rest - sb.centred_along(m)  # at j0, j0 + step, …
