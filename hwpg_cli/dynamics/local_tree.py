@@ -30,7 +30,8 @@ class JointGroup:
         slot: the joints' parents' positions in the parent group (a slice when consecutive, or
             slice(0, 1) when the parent group is one joint, whose stack broadcasts).
         kind: ``"free_flyer"``, ``"revolute"`` or ``"prismatic"``.
-        idx_q, idx_v: (G,) each joint's first row in the gathered q and v (LocalTree).
+        idx_q, idx_v: each joint's first row in the gathered q and v (LocalTree): a slice (the
+            group's rows are consecutive), idx_q an array when a joint is unbounded.
         unbounded: (G,) bool: (cos θ, sin θ) in q.
         forward: (G, 12, 9): parent [ω, α, a] → [ω⁻, α⁻, a⁻ lin, y] in the joint frame before the
             joint's own motion (a⁻ = a⁻ lin + ω⁻ × y); (G, 9, 9) when every joint origin of the group
@@ -46,8 +47,8 @@ class JointGroup:
     parent: int
     slot: slice | np.ndarray
     kind: str
-    idx_q: np.ndarray
-    idx_v: np.ndarray
+    idx_q: slice | np.ndarray
+    idx_v: slice
     unbounded: np.ndarray
     forward: np.ndarray
     body: np.ndarray
@@ -124,14 +125,18 @@ def _build(tree: KinematicTree) -> LocalTree:
             parents.append(key[0])
         where[j.id] = (g, len(members[g]))
         members[g].append(j)
-    q_rows, v_rows = list(range(7)), list(range(6))
-    row_q, row_v = {joints[0].id: 0}, {joints[0].id: 0}
-    for j in joints[1:]:
-        row_q[j.id], row_v[j.id] = len(q_rows), len(v_rows)
-        q_rows += [j.idx_q, j.idx_q + 1] if j.unbounded else [j.idx_q]
-        v_rows.append(j.idx_v)
+    q_rows, v_rows = list(range(7)), list(range(6))  # each group's rows consecutive: views, not copies
     groups = []
     for g, js in enumerate(members):
+        rows_q = [len(q_rows)] if g else [0]
+        for j in js[:-1] if g else ():
+            rows_q.append(rows_q[-1] + (2 if j.unbounded else 1))
+        idx_v = slice(len(v_rows), len(v_rows) + len(js)) if g else slice(0, 1)
+        if g:
+            q_rows += [i for j in js for i in ((j.idx_q, j.idx_q + 1) if j.unbounded else (j.idx_q,))]
+            v_rows += [j.idx_v for j in js]
+        unbounded = np.array([j.unbounded for j in js])
+        idx_q = np.array(rows_q) if unbounded.any() else slice(rows_q[0], rows_q[0] + len(js))
         slots = np.array([where[j.parent][1] if g else 0 for j in js])
         # one parent (the root, or a chain): its stack broadcasts; consecutive parents: a slice
         consecutive = len(members[parents[g]]) == 1 or bool(np.all(np.diff(slots) == 1))
@@ -139,10 +144,10 @@ def _build(tree: KinematicTree) -> LocalTree:
         stack = [np.array(x) for x in zip(*parts, strict=True)]
         if not stack[0][:, 9:].any():  # every origin on its parent's (t = 0): no helper vector
             stack[0] = np.ascontiguousarray(stack[0][:, :9])
+        forward, body, moment, backward, offset, subtree = stack
         groups.append(JointGroup(
-            parents[g], slice(int(slots[0]), int(slots[-1]) + 1) if consecutive else slots, js[0].kind,
-            np.array([row_q[j.id] for j in js]), np.array([row_v[j.id] for j in js]),
-            np.array([j.unbounded for j in js]), *stack))
+            parents[g], slice(int(slots[0]), int(slots[-1]) + 1) if consecutive else slots, js[0].kind, idx_q,
+            idx_v, unbounded, forward, body, moment, backward, offset, subtree))
     return LocalTree(tuple(groups), tree.mass, np.array(q_rows), np.array(v_rows))
 
 

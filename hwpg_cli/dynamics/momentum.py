@@ -76,7 +76,7 @@ class Work:
 
     @classmethod
     def of(cls, tree: LocalTree, n: int) -> Work:
-        sizes = [len(g.idx_v) for g in tree.groups]
+        sizes = [len(g.unbounded) for g in tree.groups]
         big = max(sizes)
         rows_q, rows_v = len(tree.q_rows), len(tree.v_rows)
         return cls([np.empty((G, 12, n)) for G in sizes], [np.empty((G, 15, n)) for G in sizes],
@@ -183,7 +183,7 @@ def _to_parent(i: int, g: JointGroup, work: Work) -> np.ndarray:
 def _angles(i: int, g: JointGroup, work: Work) -> None:
     """cos θ and sin θ of a revolute group into ``angle[i]``."""
     th = work.q[g.idx_q]
-    if g.unbounded.any():
+    if isinstance(g.idx_q, np.ndarray):  # some joints unbounded: th is a copy
         u = g.idx_q[g.unbounded]
         th[g.unbounded] = np.arctan2(work.q[u + 1], work.q[u])
     np.cos(th, out=work.angle[i][0, :, 0])
