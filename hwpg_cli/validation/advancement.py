@@ -113,20 +113,18 @@ def _rest(pc: PairChunk, n: np.ndarray, c: np.ndarray, h_a: float, at) -> tuple[
 def _sparse(sb: Support, pc: PairChunk, n: np.ndarray, c: np.ndarray, h_a: float, j0: int, end: int,
             tau: float, margin: float | None) -> tuple[int, np.ndarray, bool]:
     """The bound every few samples and, between them, less how far it can fall from the nearer
-    of them (``pc.climb``); the stretches where that is not enough get it at every sample.
+    of them (``pc.fall``); the stretches where that is not enough get it at every sample.
 
     Returns the first sample from j0 where the bound may be within τ (``end`` if none), the
     bounds before it [m], and whether that sample is one (False: only evaluated so far). The
     spacing is what the margin at j0 allows at the pair's largest speed over the span (at most
     ``SPARSE``); none when that is below ``SPARSEST`` samples.
     """
-    climb = pc.climb
-    assert climb is not None
+    assert pc.fall is not None
     w = end - j0
-    if w <= SHORT or (margin is not None and margin < float(climb[j0 + 2] - climb[j0])):
+    rate = pc.fall.rate()  # the largest fall a sample [m]
+    if w <= SHORT or (margin is not None and margin < 2.0 * rate):
         return j0, np.zeros(0), False  # a short span, or a bound that two samples' motion can take to τ
-    fall = climb[j0:end] - climb[j0]
-    rate = float(np.diff(fall).max())  # the largest fall a sample [m]
     if margin is None:
         m, rest = _rest(pc, n, c, h_a, slice(j0, j0 + 1))
         margin = float(rest[0] - sb.centred_along(m)[0]) - tau
@@ -136,6 +134,7 @@ def _sparse(sb: Support, pc: PairChunk, n: np.ndarray, c: np.ndarray, h_a: float
         return j0, np.zeros(0), False
     m, rest = _rest(pc, n, c, h_a, slice(j0, end, step))
     at = rest - sb.centred_along(m)  # at j0, j0 + step, …
+    fall = pc.fall.since(j0, end)
     up, down = at + fall[::step], np.append((at - fall[::step])[1:], -np.inf)
     lower = np.maximum(np.repeat(up, step)[:w] - fall, np.repeat(down, step)[:w] + fall)
     bad = np.flatnonzero(lower <= tau + SLACK)
@@ -314,8 +313,7 @@ def _advance_chunk(geo: PairGeometry, bounds: dict[int, PairChunk], lower: dict[
             else:
                 state.axes[p] = pc.Ra[:, :, k].T @ nw
                 # the bound along the measured axis is the distance at k, one sample's motion less at k + 1
-                climb = pc.climb
-                fall = float(climb[k + 1] - climb[k]) if climb is not None and k + 1 < climb.shape[0] else 0.0
+                fall = pc.fall.rate() if pc.fall is not None else 0.0
                 reach = _separated(geo, p, pc, k + 1, tau, lower[p], state, dist - tau - fall)
             j = _next(pc, reach)
             if j is not None:

@@ -27,8 +27,8 @@ COARSE = 16
 class PairChunk:
     """A close pair over a chunk: a lower bound of its distance (N,) by the spheres [m], the
     samples it cannot rule out, the world placements of joints a and b ((3,3,N), (3,N);
-    views, not copies), and how far a separating-axis bound of the pair can fall from the
-    first sample to each (:meth:`Motion.climb`; None when no sample is near) [m]."""
+    views, not copies), and how far a separating-axis bound of the pair can fall (None when
+    no sample is near)."""
 
     sphere: np.ndarray
     near: np.ndarray
@@ -36,7 +36,33 @@ class PairChunk:
     pa: np.ndarray
     Rb: np.ndarray
     pb: np.ndarray
-    climb: np.ndarray | None
+    fall: Fall | None
+
+
+@dataclass(frozen=True, eq=False)
+class Fall:
+    """How far a separating-axis bound of joints a and b can fall: at most ``lever_a`` ω_a +
+    ``lever_b`` ω_b + v_a + v_b from one sample to the next (:class:`Motion`) [m]."""
+
+    motion: Motion
+    a: int
+    b: int
+    lever_a: float
+    lever_b: float
+
+    def since(self, j0: int, end: int) -> np.ndarray:
+        """(end − j0,) how far the bound can fall from sample j0 to each of j0 … end − 1 [m]."""
+        m = self.motion
+        out = self.lever_a * m.cumulated(m.turns, self.a, j0, end)
+        out += self.lever_b * m.cumulated(m.turns, self.b, j0, end)
+        out += m.cumulated(m.moves, self.a, j0, end)
+        out += m.cumulated(m.moves, self.b, j0, end)
+        return out
+
+    def rate(self) -> float:
+        """The largest fall a sample over the chunk [m] (at most)."""
+        m = self.motion
+        return self.lever_a * m.omega(self.a) + self.lever_b * m.omega(self.b) + m.shift(self.a) + m.shift(self.b)
 
 
 class Motion:
@@ -60,7 +86,7 @@ class Motion:
         self.gap = 0.5 * float(np.diff(at).max()) if at.shape[0] > 1 else 0.0
         self._turns: dict[int, np.ndarray] = {}
         self._moves: dict[int, np.ndarray] = {}
-        self._origins: dict[int, np.ndarray] = {}
+        self._sums: dict[tuple[str, int], np.ndarray] = {}
 
     def turns(self, j: int) -> np.ndarray:
         """(N − 1,) the joint's rotation steps."""
@@ -88,18 +114,22 @@ class Motion:
         v = self.moves(j)
         return float(v.max()) if v.size else 0.0
 
-    def climb(self, a: int, b: int, centre: np.ndarray, step: float, radius: float, rho: float) -> np.ndarray:
-        """(N,) how far a separating-axis bound of joints a and b and a geometry B on b can fall
-        from the chunk's first sample to each sample [m], cumulated: B's bounding sphere's world
-        centre (3, K) at the samples ``at`` and its step from the root ``step`` [m] give D, the
-        sphere's radius and ``rho``, the largest distance of a point of B from b's origin [m]."""
+    def cumulated(self, steps, j: int, j0: int, end: int) -> np.ndarray:
+        """(end − j0,) the joint's ``steps`` (:meth:`turns` or :meth:`moves`) summed from j0 on."""
+        key = (steps.__name__, j)
+        if key not in self._sums:
+            self._sums[key] = np.concatenate([[0.0], np.cumsum(steps(j))])
+        c = self._sums[key]
+        return c[j0:end] - c[j0]
+
+    def fall(self, a: int, b: int, centre: np.ndarray, step: float, radius: float, rho: float) -> Fall:
+        """The fall of a separating-axis bound of joints a and b and a geometry B on b: B's
+        bounding sphere's world centre (3, K) at the samples ``at`` and its step from the root
+        ``step`` [m] give D, with the sphere's radius; ``rho``: the largest distance of a point
+        of B from b's origin [m]."""
         d = centre - self.frames.translation[a][:, self.at]
         reach = float(np.sqrt((d * d).sum(axis=0).max())) + self.gap * (step + self.shift(a)) + radius
-        v = self.turns(a) * reach
-        v += self.turns(b) * rho
-        v += self.moves(a)
-        v += self.moves(b)
-        return np.concatenate([[0.0], np.cumsum(v)])
+        return Fall(self, a, b, reach, rho)
 
 
 def _largest_step(x: np.ndarray) -> float:
@@ -151,8 +181,8 @@ def chunk_bounds(geo: PairGeometry, frames: Frames, level: float) -> tuple[dict[
         ja, jb = int(geo.joint[a[i]]), int(geo.joint[b[i]])
         near = np.flatnonzero(bound <= level)
         g = int(b[i])
-        climb = motion.climb(ja, jb, cw[:, g], sigma[g], geo.radius[g], geo.extent[g]) if near.size else None
-        out[i] = PairChunk(bound, near, R[ja], p[ja], R[jb], p[jb], climb)
+        fall = motion.fall(ja, jb, cw[:, g], sigma[g], geo.radius[g], geo.extent[g]) if near.size else None
+        out[i] = PairChunk(bound, near, R[ja], p[ja], R[jb], p[jb], fall)
     return out, float(others.min()) if others.size else np.inf
 
 
