@@ -124,9 +124,15 @@ class CliFigures:
         process, so each least is the nearest to its cost, and the difference is the walk's."""
         return min(self.walk[label]) - min(self.one_step[label])
 
-    def pair_ratios(self, label: str) -> list[float]:
-        """The real-time ratio of each interleaved (one-step, walk) pair, sorted."""
-        return sorted(self.duration / (w - b) for b, w in zip(self.one_step[label], self.walk[label]))
+    def pair_differences(self, label: str) -> list[float]:
+        """The walk's CPU minus the one-step plan's in each interleaved pair [s], sorted (a pair whose
+        difference is not positive was swamped by the machine's noise)."""
+        return sorted(w - b for b, w in zip(self.one_step[label], self.walk[label]))
+
+    def pairs(self, label: str) -> str:
+        """The pairs' differences [s] as text: their range and median."""
+        d = self.pair_differences(label)
+        return f"pairs {d[0]:.2f}–{d[-1]:.2f} s, median {statistics.median(d):.2f} s"
 
 
 OPTIONS = {"default (validation)": (), "--no-validate": ("--no-validate",)}
@@ -153,12 +159,11 @@ def cli_ratios(repeat: int) -> CliFigures:
     print(f"\n## hwpg plan, process CPU of the 60 s walk minus a one-step plan ({repeat} interleaved runs, "
           f"load average {os.getloadavg()[0]:.1f})")
     for label in OPTIONS:
-        diff, ratios = fig.least_difference(label), fig.pair_ratios(label)
+        diff = fig.least_difference(label)
         print(f"{label:<22} least walk − least one-step: {min(walks[label]):.2f} − {min(one_step[label]):.2f} s "
               f"= {diff:.2f} s => {duration / diff:.0f}x real time")
         print(f"{'':<22} one-step plans {min(one_step[label]):.2f}–{max(one_step[label]):.2f} s, walks "
-              f"{min(walks[label]):.2f}–{max(walks[label]):.2f} s; pairs {ratios[0]:.0f}x–{ratios[-1]:.0f}x, "
-              f"median {statistics.median(ratios):.0f}x")
+              f"{min(walks[label]):.2f}–{max(walks[label]):.2f} s; {fig.pairs(label)}")
     return fig
 
 
@@ -186,8 +191,8 @@ def table(walks: list[tuple[str, WalkFigures]], cli: CliFigures, where: str) -> 
     for label in OPTIONS:
         what = "`hwpg plan`, 60 s walk, default (validation included)" if label.startswith("default") else \
             "`hwpg plan --no-validate`, 60 s walk"
-        diff, ratios = cli.least_difference(label), cli.pair_ratios(label)
-        out.append(f"| {what}, least minus least of a one-step plan (pairs: {ratios[0]:.0f}×–{ratios[-1]:.0f}×) | "
+        diff = cli.least_difference(label)
+        out.append(f"| {what}, least minus least of a one-step plan ({cli.pairs(label)}) | "
                    f"{cli.duration:.1f} s | {diff:.2f} s | {cli.duration / diff:.0f}× |")
     return "\n".join(out)
 
