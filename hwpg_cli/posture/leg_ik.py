@@ -101,6 +101,23 @@ class LegGeometry:
         return np.all((q >= self.lower - tol) & (q <= self.upper + tol), axis=-1)
 
 
+_GEOMETRY: dict[tuple[int, tuple[str, ...], str], tuple[pin.Model, LegGeometry | None]] = {}
+
+
+def leg_geometry(model: pin.Model, joint_names: Sequence[str], sole_frame: str) -> LegGeometry | None:
+    """The leg's :class:`LegGeometry`, None if the leg has not the closed form's structure; inspected
+    once per model (it costs ~1-2 ms a leg; the posture and the reach check both need it)."""
+    key = (id(model), tuple(joint_names), sole_frame)
+    hit = _GEOMETRY.get(key)
+    if hit is None or hit[0] is not model:
+        try:
+            g: LegGeometry | None = LegGeometry.from_model(model, joint_names, sole_frame)
+        except LegStructureError:
+            g = None
+        hit = _GEOMETRY[key] = (model, g)
+    return hit[1]
+
+
 def _chain(model: pin.Model, names: tuple[str, ...], sole_frame: str) -> tuple[list[int], pin.Frame]:
     """The joint ids of the 6 named joints, each the child of the one before, and the sole frame on the last."""
     if len(names) != 6:

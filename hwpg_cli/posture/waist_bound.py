@@ -23,7 +23,7 @@ from hwpg_cli.feet.pitch_limits import OmegaSetting, PitchLimitError, ankle_pitc
 from hwpg_cli.geometry.rotations import matrix_last_to_quat, quat_to_matrix, yaw_pitch_to_matrix_last
 from hwpg_cli.posture.arm_swing import arm_swing_angles
 from hwpg_cli.posture.base import Posture, register_posture_realizer
-from hwpg_cli.posture.leg_ik import CHUNK, LegGeometry, LegStructureError, solve_leg_ik_last
+from hwpg_cli.posture.leg_ik import CHUNK, LegGeometry, leg_geometry, solve_leg_ik_last
 from hwpg_cli.posture.newton_ik import LegChain, solve_leg_ik_along, why_unreachable
 from hwpg_cli.robot.multibody import MultibodyRobot
 from hwpg_cli.robot.robot_file import SIDES
@@ -46,9 +46,10 @@ def leg_solvers(robot: MultibodyRobot) -> tuple[dict[str, LegGeometry], dict[str
         chains: dict[str, LegChain] = {}
         for side in SIDES:
             leg = robot.legs[side]
-            try:
-                legs[side] = LegGeometry.from_model(robot.model, leg.joint_names, leg.sole_frame_name)
-            except LegStructureError:
+            geometry = leg_geometry(robot.model, leg.joint_names, leg.sole_frame_name)
+            if geometry is not None:
+                legs[side] = geometry
+            else:
                 chains[side] = LegChain.from_model(robot.model, leg.joint_names, leg.sole_frame_id, robot.q_ref)
         hit = _SOLVERS[robot] = (legs, chains)
     return hit

@@ -25,7 +25,9 @@ def _leg_points(ctx: CheckContext, robot, kin, side: str) -> tuple[np.ndarray, n
     foot = ctx.foot(side)
     P, R = kin.parent_position[side], kin.parent_rotation[side]
     leg = robot.legs[side]
-    g = _leg_geometry(robot.model, tuple(leg.joint_names), leg.sole_frame_name)
+    from hwpg_cli.posture.leg_ik import leg_geometry
+
+    g = leg_geometry(robot.model, leg.joint_names, leg.sole_frame_name)
     if g is not None:
         hip = P + _times(R, g.hip_center)
         ankle = foot.position - _times(foot.rotation, g.sole_rot.T @ g.sole_offset)
@@ -49,25 +51,6 @@ def _times(R: np.ndarray, x: np.ndarray) -> np.ndarray:
     out += R[:, :, 1] * x[1]
     out += R[:, :, 2] * x[2]
     return out
-
-
-_GEOMETRY: dict[tuple, tuple] = {}
-
-
-def _leg_geometry(model, joint_names: tuple[str, ...], sole_frame: str):
-    """The leg's :class:`~hwpg_cli.posture.leg_ik.LegGeometry`, None if the leg has not that
-    structure; once per model (inspecting the model costs 2 ms a leg)."""
-    from hwpg_cli.posture.leg_ik import LegGeometry, LegStructureError
-
-    key = (id(model), joint_names, sole_frame)
-    hit = _GEOMETRY.get(key)
-    if hit is None or hit[0] is not model:
-        try:
-            g = LegGeometry.from_model(model, joint_names, sole_frame)
-        except LegStructureError:
-            g = None
-        hit = _GEOMETRY[key] = (model, g)
-    return hit[1]
 
 
 @register_check(NAME, TITLE, needs_model=True)
