@@ -64,3 +64,35 @@ def test_cart_table_zmp_tracks_a_smooth_reference():
     states = preview_control(MODEL, z, NL)[:, :, 0]
     zmp = states[:, 0] - MODEL.com_height / MODEL.gravity * states[:, 2]
     assert np.abs(zmp - z[: zmp.shape[0], 0]).max() < 2e-3
+
+
+@pytest.mark.parametrize("period", [0.001, 0.005, 0.01, 0.02])
+@pytest.mark.parametrize("zc", [0.3, 0.814, 1.2])
+@pytest.mark.parametrize(("q", "r"), [(1.0, 1e-6), (10.0, 1e-4)])
+def test_the_riccati_solution_is_scipys(period, zc, q, r):
+    """The doubling DARE against scipy's solve_discrete_are on the preview's augmented system (the
+    gains of every plan come from it), and its residual."""
+    import scipy.linalg
+
+    from hwpg_cli.com.preview import solve_dare
+
+    m = CartTable(period, zc, 9.81)
+    A = np.zeros((4, 4))
+    A[0, 0], A[0, 1:], A[1:, 1:] = 1.0, m.C @ m.A, m.A
+    B = np.concatenate(([m.C @ m.B], m.B))[:, None]
+    Q = np.zeros((4, 4))
+    Q[0, 0] = q
+    P = solve_dare(A, B, Q, r)
+    ref = scipy.linalg.solve_discrete_are(A, B, Q, np.array([[r]]))
+    assert np.linalg.norm(P - ref) <= 1e-9 * np.linalg.norm(ref)
+    residual = A.T @ P @ A - A.T @ P @ B @ np.linalg.solve(r + B.T @ P @ B, B.T @ P @ A) + Q - P
+    assert np.linalg.norm(residual) <= 1e-10 * np.linalg.norm(P)
+
+
+def test_an_unstabilisable_riccati_equation_is_an_error():
+    from hwpg_cli.com.preview import solve_dare
+
+    # an unstable mode the input cannot reach and the weight sees: no stabilising solution
+    A, B, Q = np.diag([2.0, 0.5]), np.array([[0.0], [1.0]]), np.eye(2)
+    with pytest.raises(ArithmeticError):
+        solve_dare(A, B, Q, 1.0)

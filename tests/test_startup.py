@@ -38,9 +38,12 @@ def test_a_plan_without_validation_imports_no_check_and_no_batch_loop(tmp_path):
                       "hwpg_cli.batch.local"}
     unused |= {m for m in mods if m.split(".")[0] in ("matplotlib", "pybullet", "dask", "distributed", "qpsolvers")}
     assert not unused
+    # the preview's Riccati equation is solved in numpy (com/preview.solve_dare): scipy costs ~0.2 s to import
+    assert not {m for m in mods if m.split(".")[0] == "scipy"}
 
 
 def test_a_validated_plan_imports_the_checks(tmp_path):
     mods = _modules(tmp_path)
     assert {"hwpg_cli.validation.runner", "hwpg_cli.validation.verdict"} <= mods
     assert "hwpg_cli.batch.run" not in mods and "matplotlib" not in mods
+    assert not {m for m in mods if m.split(".")[0] == "scipy"}

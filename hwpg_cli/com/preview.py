@@ -19,7 +19,6 @@ import functools
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 
 from hwpg_cli.com.cart_table import CartTable
 from hwpg_cli.core.physics import GRAVITY
@@ -42,6 +41,41 @@ class PreviewGains:
     F: np.ndarray
 
 
+def solve_dare(A: np.ndarray, B: np.ndarray, Q: np.ndarray, r: float, tol: float = 1e-14,
+               max_iter: int = 64) -> np.ndarray:
+    r"""The stabilising solution P of the discrete algebraic Riccati equation of one input,
+    :math:`P = A^T P A - A^T P B (r + B^T P B)^{-1} B^T P A + Q`, by structure-preserving doubling.
+
+    :math:`G_0 = B r^{-1} B^T`, :math:`H_0 = Q`, :math:`W_k = I + G_k H_k`;
+    :math:`A_{k+1} = A_k W_k^{-1} A_k`, :math:`G_{k+1} = G_k + A_k W_k^{-1} G_k A_k^T`,
+    :math:`H_{k+1} = H_k + A_k^T H_k W_k^{-1} A_k \to P` quadratically (Chu, Fan & Lin 2005).
+    numpy only: scipy.linalg, whose import costs a plan ~0.2 s of CPU, is not needed for a 4 × 4
+    equation; tests/test_preview.py checks it against scipy's ``solve_discrete_are``.
+
+    Raises:
+        ArithmeticError: no stabilising solution (the doubling diverges or does not converge in
+            ``max_iter`` steps).
+    """
+    with np.errstate(over="ignore", invalid="ignore"):  # a diverging H is detected below, not warned of
+        return _doubling(A, B, Q, r, tol, max_iter)
+
+
+def _doubling(A: np.ndarray, B: np.ndarray, Q: np.ndarray, r: float, tol: float, max_iter: int) -> np.ndarray:
+    eye = np.eye(A.shape[0])
+    a, g, h = A.copy(), (B @ B.T) / r, Q.copy()
+    for _ in range(max_iter):
+        w = eye + g @ h
+        wa, wg = np.linalg.solve(w, a), np.linalg.solve(w, g)
+        h_next = h + a.T @ h @ wa
+        g, a = g + a @ wg @ a.T, a @ wa
+        if not np.isfinite(h_next).all():  # an unstable mode the input cannot reach: H diverges
+            break
+        if np.abs(h_next - h).max() <= tol * np.abs(h_next).max():
+            return 0.5 * (h_next + h_next.T)
+        h = h_next
+    raise ArithmeticError("the preview's Riccati equation has no stabilising solution (the doubling did not converge)")
+
+
 @functools.lru_cache(maxsize=16)
 def preview_gains(model: CartTable, preview_samples: int, q: float = 1.0, r: float = 1e-6) -> PreviewGains:
     """Solve the DARE of the integral-augmented system and derive the preview gains.
@@ -61,7 +95,7 @@ def preview_gains(model: CartTable, preview_samples: int, q: float = 1.0, r: flo
     Bt = np.concatenate(([C @ B], B))[:, None]
     Qt = np.zeros((4, 4))
     Qt[0, 0] = q
-    P = scipy.linalg.solve_discrete_are(At, Bt, Qt, np.array([[r]]))
+    P = solve_dare(At, Bt, Qt, r)
     denom = r + float((Bt.T @ P @ Bt)[0, 0])
     K = (Bt.T @ P @ At).ravel() / denom
     Ks, Kx = K[0], K[1:]
