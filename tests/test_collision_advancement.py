@@ -41,24 +41,33 @@ def swinging_legs(robot, n: int = 1200, swings: float = 3.0) -> np.ndarray:
     return q
 
 
+def gjk_tolerance(cm) -> float:
+    """How exactly coal's GJK measures a distance [m] (its request's tolerance, 1e-6 by default):
+    the same pair at the same configuration, measured alone or among all pairs, agrees only to it."""
+    import pinocchio as pin
+
+    return float(pin.GeometryData(cm.geom_model).distanceRequests[0].gjk_tolerance)
+
+
 def same_as_exhaustive(robot, cm, q, threshold=0.0):
     fast, which, cost = cm.distances(robot.model, q, False, threshold)
     full, full_which, _ = cm.distances(robot.model, q, True, threshold)
+    tol = gjk_tolerance(cm)
     k = int(np.argmin(full))
-    assert np.nanmin(fast) == pytest.approx(full[k], abs=1e-9)
+    assert np.nanmin(fast) == pytest.approx(full[k], abs=tol)
     assert int(np.nanargmin(fast)) == k and which[k] == full_which[k]
     # every sample at or below the level (threshold or minimum) is measured, and what is
     # measured is the exhaustive value
     measured = np.isfinite(fast)
     assert measured[full <= cost["level"]].all()
-    np.testing.assert_allclose(fast[measured], full[measured], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(fast[measured], full[measured], rtol=0, atol=tol)
     assert np.array_equal(np.where(measured, fast, np.inf) <= threshold, full <= threshold)
     # the point of it: at least ten times fewer distances than the exhaustive check
     assert cost["measured"] * 10 <= q.shape[0] * len(cm.pair_names)
     # elsewhere a lower bound: never above the exhaustive distance (GJK's tolerance aside)
     b = cm.bounds(robot.model, q, False, threshold)
     assert np.array_equal(b.exact, measured) and np.isfinite(b.bound).all()
-    assert (b.bound <= full + 1e-9).all()
+    assert (b.bound <= full + tol).all()
     assert (b.bound[~b.exact] > full.min()).all()  # a bound is above the walk's minimum: its minimum is exact
     return full, cost
 def test_legs_that_collide(talos):

@@ -237,6 +237,10 @@ class CheckContext:
     def has_kinematics(self) -> bool:
         return "kinematics" in self._cache
 
+    def forget_kinematics(self) -> None:
+        """Let the kinematics go once the checks that use them ran (computed again if asked for)."""
+        self._cache.pop("kinematics", None)
+
     def keep_kinematics(self, kin: Kinematics) -> None:
         """Keep ``kin`` (computed by a check that ran the forward kinematics anyway) for the others."""
         self.shared_costs[f"forward kinematics ({self.n} samples)"] = kin.seconds

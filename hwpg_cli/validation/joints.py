@@ -69,8 +69,7 @@ def check_joint_limits(ctx: CheckContext) -> CheckResult:
     bounded_up = np.isfinite(up) & (np.abs(up) < UNBOUNDED)
     if not (bounded_lo | bounded_up).any():
         return CheckResult.skipped(POS, POS_TITLE, "no joint has a position limit")
-    qT = np.ascontiguousarray(q.T)  # a joint's samples contiguous (a column of q is strided)
-    margins = _Columns.of(q.shape[0], (_margin(qT[i], lo[i] if bounded_lo[i] else None,
+    margins = _Columns.of(q.shape[0], (_margin(q[:, i], lo[i] if bounded_lo[i] else None,
                                                up[i] if bounded_up[i] else None) for i in range(q.shape[1])))
     tol = ctx.thresholds.joint_position_tolerance
     k, j = margins.worst()
@@ -118,9 +117,9 @@ def check_joint_velocities(ctx: CheckContext) -> CheckResult:
         return CheckResult.skipped(VEL, VEL_TITLE, "no joint has a velocity limit")
     names = _names(ctx, v.shape[1], 6)
     cols = range(v.shape[1])
-    speed = np.abs(np.ascontiguousarray(v.T))  # a joint's samples contiguous (a column of v is strided)
-    margins = _Columns.of(v.shape[0], (vmax[i] - speed[i] if bounded[i] else None for i in cols))
-    ratios = _Columns.of(v.shape[0], (-(speed[i] / vmax[i]) if bounded[i] else None for i in cols))
+    # column by column: a transposed copy of v would read faster, but it holds the whole walk twice
+    margins = _Columns.of(v.shape[0], (vmax[i] - np.abs(v[:, i]) if bounded[i] else None for i in cols))
+    ratios = _Columns.of(v.shape[0], (-(np.abs(v[:, i]) / vmax[i]) if bounded[i] else None for i in cols))
     k, j = margins.worst()
     kr, jr = ratios.worst(bounded)
     thr = ctx.thresholds.joint_velocity_margin

@@ -18,8 +18,10 @@ from hwpg_cli.validation.zmp import zmp_source
 
 ORDER = ("zmp_support", "joint_limits", "joint_velocities", "stance_sliding", "foot_clearance", "feet_tracking",
          "leg_reach", "self_collision")
-#: checks run before the others (the report keeps ORDER)
-RUN_FIRST = ("self_collision",)
+#: checks run before the others (the report keeps ORDER): the self-collision check's forward
+#: kinematics serve the feet and reach checks, which run next, and are then let go (48 doubles
+#: a sample: long walks do not hold them while the other checks run)
+RUN_FIRST = ("self_collision", "feet_tracking", "leg_reach")
 
 
 def run_checks(data: Mapping[str, Any], attrs: Mapping[str, Any], robot=None, *,
@@ -53,8 +55,8 @@ def run_checks(data: Mapping[str, Any], attrs: Mapping[str, Any], robot=None, *,
             raise KeyError(f"unknown checks: {', '.join(sorted(unknown))} (checks: {', '.join(names)})")
         names = [n for n in names if n in wanted]
     results = {}
-    # the self-collision check first: its forward kinematics serve the feet and reach checks
-    for name in sorted(names, key=lambda n: n not in RUN_FIRST):
+    first = [n for n in RUN_FIRST if n in names]
+    for name in first + [n for n in names if n not in first]:
         check = CHECKS[name]
         t = time.perf_counter()
         shared = sum(ctx.shared_costs.values())
@@ -66,5 +68,7 @@ def run_checks(data: Mapping[str, Any], attrs: Mapping[str, Any], robot=None, *,
         # a check's own cost, without the model loading and kinematics it triggered for all
         own = time.perf_counter() - t - (sum(ctx.shared_costs.values()) - shared)
         results[name] = dataclasses.replace(r, seconds=max(own, 0.0))
+        if first and name == first[-1]:
+            ctx.forget_kinematics()
     return ValidationReport(tuple(results[n] for n in names), zmp_source=zmp_source(ctx),
                             seconds=time.perf_counter() - t0, shared_costs=dict(ctx.shared_costs))
