@@ -33,4 +33,3 @@ def make_engine(scheduler: str | None, workers: int, n_jobs: int) -> Engine:
     if workers <= 1 or n_jobs <= 1:
         return SerialEngine()
     return ProcessEngine(min(workers, n_jobs))
-

@@ -132,15 +132,6 @@ class Motion:
         return Fall(self, a, b, reach, rho)
 
 
-def _largest_step(x: np.ndarray) -> float:
-    """The largest |x_{j+1} − x_j| of (3, N) points [m]."""
-    if x.shape[1] < 2:
-        return 0.0
-    d = np.diff(x, axis=1)
-    d *= d
-    return float(np.sqrt((d[0] + d[1] + d[2]).max()))
-
-
 def centres(geo: PairGeometry, frames: Frames, at: np.ndarray) -> np.ndarray:
     """(3, G, K) world centres of the geometries' bounding spheres at the samples ``at`` [m]."""
     out = np.empty((3, geo.joint.shape[0], at.shape[0]))
